@@ -1,0 +1,4 @@
+"""calib: kinematic calibration of serial robot arms."""
+
+__version__ = "0.1.0"
+__all__ = ["__version__"]

@@ -1,0 +1,46 @@
+"""The `calib` command line: one subcommand per pipeline stage."""
+
+from __future__ import annotations
+
+import importlib
+
+import typer
+
+from . import __version__
+
+app = typer.Typer(
+    name="calib",
+    help="Kinematic calibration of serial robot arms: model -> sample -> select -> measure -> "
+    "identify -> verify -> export-urdf. Each stage reads and writes artifacts in a run folder.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+# (name, module under calibcli.commands); modules import their heavy dependencies lazily.
+COMMANDS = [
+    ("model", "model"), ("sample", "sample"), ("select", "select"), ("measure", "measure"),
+    ("identify", "identify"), ("verify", "verify"), ("export-urdf", "export_urdf"),
+    ("predict", "predict"), ("report", "report"),
+]
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"calib {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="Print the version and exit.")) -> None:
+    """calib: find a robot's real geometry from tracker measurements and export a corrected URDF."""
+
+
+for _name, _module in COMMANDS:
+    _mod = importlib.import_module(f"calibcli.commands.{_module}")
+    app.command(_name)(_mod.command)
+
+
+def main() -> None:
+    app()

@@ -1,0 +1,181 @@
+"""Versioned artifacts: a header (schema, versions, input hashes), atomic writes, staleness checks.
+
+YAML artifacts start with the header keys; CSV artifacts carry the same header as '# ' comment
+lines above the column names (`read_csv` strips them and hands pandas the rest).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import io
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from . import __version__
+from .errors import CalibError
+
+SCHEMA_VERSIONS = {
+    "calib/model": 1, "calib/samples": 1, "calib/selection": 1, "calib/measurements": 1,
+    "calib/identified": 1, "calib/verification": 1, "calib/corrections": 1, "calib/truth": 1,
+    "calib/predictions": 1,
+}
+
+
+def sha256_file(path: str | Path) -> str:
+    """sha256 of a file's content, leaving out an artifact's own `created:` header line.
+
+    So a stage rerun that produces the same result keeps the same hash, and the artifacts
+    made from it stay valid (the Makefile and measured data rely on this).
+    """
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for line in f:
+            if not (line.startswith(b"created: ") or line.startswith(b"# created: ")):
+                h.update(line)
+    return h.hexdigest()
+
+
+def _plain(obj: Any) -> Any:
+    """numpy scalars/arrays and Paths -> plain YAML types."""
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _plain(obj.tolist())
+    if isinstance(obj, (np.floating,)):
+        return float(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.bool_,)):
+        return bool(obj)
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write via a temp file in the same folder and rename: never a half-written file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _rel(path: Path, base: Path) -> str:
+    try:
+        return os.path.relpath(path.resolve(), base.resolve())
+    except ValueError:  # another drive on Windows
+        return str(path.resolve())
+
+
+def make_header(schema: str, out_path: Path, inputs: dict[str, Path]) -> dict[str, Any]:
+    """Header of an artifact at out_path made from `inputs` (role -> file)."""
+    return {
+        "schema": schema,
+        "schema_version": SCHEMA_VERSIONS[schema],
+        "calib_version": __version__,
+        "created": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
+        "inputs": {
+            role: {"path": _rel(Path(p), out_path.parent), "sha256": sha256_file(p)}
+            for role, p in inputs.items()
+        },
+    }
+
+
+def write_yaml(path: str | Path, schema: str, body: dict[str, Any], inputs: dict[str, Path]) -> Path:
+    """Write a YAML artifact: header first, then body."""
+    path = Path(path)
+    doc = make_header(schema, path, inputs) | _plain(body)
+    atomic_write_text(path, yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=120))
+    return path
+
+
+def input_path(artifact: Path, header: dict[str, Any], role: str) -> Path:
+    """Absolute path of the input `role` recorded in an artifact's header."""
+    return (artifact.parent / header["inputs"][role]["path"]).resolve()
+
+
+def check_header(path: Path, header: dict[str, Any], schema: str, rerun: str) -> None:
+    """Refuse an artifact of another schema/version, or one whose inputs changed since."""
+    if header.get("schema") != schema:
+        raise CalibError(f"is a '{header.get('schema')}' artifact, expected '{schema}'", path)
+    if header.get("schema_version") != SCHEMA_VERSIONS[schema]:
+        raise CalibError(
+            f"schema version {header.get('schema_version')} but this calib reads version "
+            f"{SCHEMA_VERSIONS[schema]}; rerun `{rerun}`", path)
+    for role, rec in (header.get("inputs") or {}).items():
+        src = (path.parent / rec["path"]).resolve()
+        if not src.is_file():
+            raise CalibError(f"was made from {src} ({role}), which no longer exists; rerun `{rerun}`", path)
+        if sha256_file(src) != rec["sha256"]:
+            raise CalibError(
+                f"is stale: its input {src} ({role}) changed after it was made; rerun `{rerun}`", path)
+
+
+def read_yaml(path: str | Path, schema: str, rerun: str, check_inputs: bool = True) -> dict[str, Any]:
+    """Load a YAML artifact, checking its schema, version and (optionally) its inputs' hashes."""
+    path = Path(path)
+    if not path.is_file():
+        raise CalibError(f"not found; run `{rerun}` first", path)
+    try:
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        raise CalibError(f"not valid YAML ({exc}); rerun `{rerun}`", path) from None
+    if not isinstance(doc, dict):
+        raise CalibError(f"not a calib artifact; rerun `{rerun}`", path)
+    if check_inputs:
+        check_header(path, doc, schema, rerun)
+    return doc
+
+
+def write_csv(path: str | Path, schema: str, frame, inputs: dict[str, Path],
+              meta: dict[str, Any] | None = None) -> Path:
+    """Write a CSV artifact whose first lines are '# ' + YAML header (and meta)."""
+    path = Path(path)
+    header = make_header(schema, path, inputs) | _plain(meta or {})
+    lines = yaml.safe_dump(header, sort_keys=False, default_flow_style=None, width=10_000).splitlines()
+    text = "".join(f"# {line}\n" for line in lines) + frame.to_csv(index=False, float_format="%.10g", lineterminator="\n")
+    atomic_write_text(path, text)
+    return path
+
+
+def split_csv_header(text: str) -> tuple[dict[str, Any], str]:
+    """Split a CSV artifact's text into its YAML header and the CSV body."""
+    head, body = [], []
+    lines = text.splitlines(keepends=True)
+    i = 0
+    while i < len(lines) and lines[i].startswith("#"):
+        head.append(lines[i][2:] if lines[i].startswith("# ") else lines[i][1:])
+        i += 1
+    body = lines[i:]
+    header = yaml.safe_load("".join(head)) if head else {}
+    return (header or {}), "".join(body)
+
+
+def read_csv(path: str | Path, schema: str, rerun: str, check_inputs: bool = True):
+    """Load a CSV artifact -> (header, DataFrame), checking schema and inputs like `read_yaml`."""
+    import pandas as pd
+
+    path = Path(path)
+    if not path.is_file():
+        raise CalibError(f"not found; run `{rerun}` first", path)
+    header, body = split_csv_header(path.read_text(encoding="utf-8"))
+    if check_inputs:
+        check_header(path, header, schema, rerun)
+    frame = pd.read_csv(io.StringIO(body)) if body.strip() else pd.DataFrame()
+    return header, frame

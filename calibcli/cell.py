@@ -1,0 +1,158 @@
+"""cell.yaml: the user's description of robot, measurement tool, obstacles and tracker."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .dh import DhRow, dh_to_urdf
+from .errors import CalibError
+from .schemas import validate
+from .se3 import transform
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A collision primitive (or mesh) fixed in the base_link frame."""
+
+    name: str
+    shape: str  # box | sphere | cylinder | capsule | mesh
+    pose: np.ndarray  # 4x4 in base_link
+    size: tuple[float, float, float] | None = None  # box side lengths [m]
+    radius: float | None = None
+    length: float | None = None
+    file: Path | None = None
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A validated cell.yaml; paths resolved relative to the file."""
+
+    path: Path
+    name: str
+    base_link: str
+    tool_link: str
+    urdf_path: Path | None  # None when the robot is a DH table
+    urdf_text: str
+    srdf_path: Path | None
+    joints: tuple[str, ...] | None  # None: every movable joint on the chain
+    ranges: dict[str, tuple[float | None, float | None]]
+    markers: dict[str, np.ndarray | None]  # None = unknown, identify estimates it
+    tool_mass: float
+    tool_com: np.ndarray
+    obstacles: tuple[Obstacle, ...]
+    sampling: dict[str, Any]
+    workspace: dict[str, Any]
+    tracker_noise: float
+    tracker_pose: np.ndarray
+    gravity: np.ndarray
+    raw: dict[str, Any] = field(repr=False)
+
+
+def _pose(d: dict | None) -> np.ndarray:
+    d = d or {}
+    return transform(d.get("xyz", (0, 0, 0)), d.get("rpy", (0, 0, 0)))
+
+
+def _obstacle(i: int, d: dict, base: Path, path: Path) -> Obstacle:
+    name = d.get("name", f"obstacle_{i}")
+    where = f"field obstacles[{i}] ({name})"
+    shape = d["shape"]
+    pose = _pose(d.get("pose"))
+    need = {"box": ["size"], "sphere": ["radius"], "cylinder": ["radius", "length"],
+            "capsule": ["radius", "length"], "mesh": ["file"]}[shape]
+    for key in need:
+        if key not in d:
+            raise CalibError(f"a {shape} needs '{key}'", path, where)
+    for key in ("radius", "length"):
+        if key in d and not d[key] > 0:
+            raise CalibError(f"{key} must be positive, got {d[key]}", path, where)
+    if "size" in d and min(d["size"]) <= 0:
+        raise CalibError(f"size must be positive in every axis, got {d['size']}", path, where)
+    file = None
+    if shape == "mesh":
+        file = (base / d["file"]).resolve()
+        if not file.is_file():
+            raise CalibError(f"mesh file {file} does not exist", path, where)
+    scale = d.get("scale", 1.0)
+    scale = tuple(float(s) for s in (scale if isinstance(scale, list) else [scale] * 3))
+    return Obstacle(name, shape, pose, tuple(d["size"]) if "size" in d else None,
+                    d.get("radius"), d.get("length"), file, scale)
+
+
+def _dh_urdf(dh: dict, name: str, base_link: str, tool_link: str) -> str:
+    rows = [
+        DhRow(r["joint"], r.get("type", "revolute"), float(r["a"]), float(r["alpha"]), float(r["d"]),
+              float(r["theta"]), float(r["lower"]), float(r["upper"]))
+        for r in dh["rows"]
+    ]
+    return dh_to_urdf(name, dh["convention"], rows, _pose(dh.get("tool")), base_link, tool_link)
+
+
+def load_cell(path: str | Path) -> Cell:
+    """Read, validate and resolve a cell.yaml; every error names the file and the field."""
+    path = Path(path).resolve()
+    if not path.is_file():
+        raise CalibError("cell file not found", path)
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else None
+        raise CalibError(f"not valid YAML ({getattr(exc, 'problem', exc)})", path, where) from None
+    if not isinstance(raw, dict):
+        raise CalibError("expected a mapping with at least 'robot' and 'markers'", path)
+    validate(raw, "cell", path)
+    base = path.parent
+    robot = raw["robot"]
+    name = raw.get("name") or path.parent.name
+    urdf_path = None
+    if "urdf" in robot:
+        urdf_path = (base / robot["urdf"]).resolve()
+        if not urdf_path.is_file():
+            raise CalibError(f"URDF {urdf_path} does not exist", path, "field robot.urdf")
+        urdf_text = urdf_path.read_text(encoding="utf-8")
+    else:
+        urdf_text = _dh_urdf(robot["dh"], name, robot["base_link"], robot["tool_link"])
+    srdf = (base / robot["srdf"]).resolve() if "srdf" in robot else None
+    if srdf is not None and not srdf.is_file():
+        raise CalibError(f"SRDF {srdf} does not exist", path, "field robot.srdf")
+
+    joints_raw = raw.get("joints")
+    ranges: dict[str, tuple[float | None, float | None]] = {}
+    joints: tuple[str, ...] | None = None
+    if isinstance(joints_raw, list):
+        joints = tuple(joints_raw)
+    elif isinstance(joints_raw, dict):
+        joints = tuple(joints_raw)
+        for jname, over in joints_raw.items():
+            if over:
+                lo, hi = over.get("lower"), over.get("upper")
+                if lo is not None and hi is not None and lo > hi:
+                    raise CalibError(f"lower {lo} > upper {hi}", path, f"field joints.{jname}")
+                ranges[jname] = (lo, hi)
+
+    markers: dict[str, np.ndarray | None] = {}
+    for mname, value in raw["markers"].items():
+        markers[str(mname)] = None if value == "unknown" else np.asarray(value, dtype=float)
+    tool = raw.get("tool", {})
+    tracker = raw.get("tracker", {})
+    noise = float(tracker.get("noise", 1e-4))
+    if noise > 0.01:
+        raise CalibError(f"noise {noise} m per axis is over 1 cm: give metres, not millimetres",
+                         path, "field tracker.noise")
+    obstacles = tuple(_obstacle(i, d, base, path) for i, d in enumerate(raw.get("obstacles", [])))
+    return Cell(
+        path=path, name=name, base_link=robot["base_link"], tool_link=robot["tool_link"],
+        urdf_path=urdf_path, urdf_text=urdf_text, srdf_path=srdf, joints=joints, ranges=ranges,
+        markers=markers, tool_mass=float(tool.get("mass", 0.0)),
+        tool_com=np.asarray(tool.get("com", (0, 0, 0)), dtype=float), obstacles=obstacles,
+        sampling=dict(raw.get("sampling", {})), workspace=dict(raw.get("workspace", {})),
+        tracker_noise=noise, tracker_pose=_pose(tracker.get("pose")),
+        gravity=np.asarray(raw.get("gravity", (0.0, 0.0, -9.81)), dtype=float), raw=raw,
+    )

@@ -1,0 +1,1 @@
+"""One module per `calib` subcommand; each only parses arguments, calls its stage and prints."""

@@ -1,0 +1,21 @@
+"""The one exception type the CLI turns into a one-line message and exit code 1."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class CalibError(Exception):
+    """A user-facing error: says which file (and row/field) is wrong and how to fix it."""
+
+    def __init__(self, message: str, path: str | Path | None = None, where: str | None = None):
+        self.path = str(path) if path is not None else None
+        self.where = where
+        self.detail = message
+        super().__init__(self._format())
+
+    def _format(self) -> str:
+        head = self.path or ""
+        if self.where:
+            head = f"{head}: {self.where}" if head else self.where
+        return f"{head}: {self.detail}" if head else self.detail

@@ -1,0 +1,203 @@
+"""The error-parametrised kinematic chain: marker positions in the tracker frame and their Jacobian.
+
+p_ij = T_tb exp(d_b) * prod_k [M_k exp(d_k) Motion_k(q_eff)] * m_j, batched over poses i and
+markers j; q_eff = q + c * tau_gravity(q) + b * approach_direction (compliance, backlash).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .errors import CalibError
+from .parameters import Parameter, joint_term_parameters, marker_parameters, placement_parameters
+from .se3 import axis_rotations, exp6, right_jacobian
+from .urdf import Urdf
+
+
+@dataclass(frozen=True)
+class Placement:
+    """A rigid placement followed by an optional joint motion about/along a unit axis."""
+
+    name: str
+    origin: np.ndarray  # 4x4 nominal
+    motion: str | None  # None (fixed), "revolute" or "prismatic"
+    axis: np.ndarray
+    joint_index: int | None  # column of this joint in the configuration array
+
+
+@dataclass(frozen=True)
+class KinematicModel:
+    """Chain tracker -> base_link -> ... -> tool_link with its parameter layout."""
+
+    placements: tuple[Placement, ...]  # placements[0] is tracker -> base_link
+    joint_names: tuple[str, ...]
+    joint_types: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    marker_names: tuple[str, ...]
+    parameters: tuple[Parameter, ...]
+
+    @property
+    def n_params(self) -> int:
+        return len(self.parameters)
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+    @property
+    def marker_slice(self) -> slice:
+        start = 6 * len(self.placements)
+        return slice(start, start + 3 * len(self.marker_names))
+
+    @property
+    def compliance_slice(self) -> slice:
+        start = self.marker_slice.stop
+        return slice(start, start + self.n_joints)
+
+    @property
+    def backlash_slice(self) -> slice:
+        start = self.compliance_slice.stop
+        return slice(start, start + self.n_joints)
+
+    def index(self, name: str) -> int:
+        """Position of a parameter by its full name, e.g. 'elbow_joint.tz'."""
+        for i, p in enumerate(self.parameters):
+            if p.name == name:
+                return i
+        raise KeyError(f"no parameter '{name}'")
+
+    def with_base(self, T_tracker_base: np.ndarray) -> "KinematicModel":
+        """A copy whose nominal tracker -> base_link placement is T_tracker_base."""
+        first = replace(self.placements[0], origin=np.asarray(T_tracker_base, dtype=float))
+        return replace(self, placements=(first,) + self.placements[1:])
+
+    def zero_theta(self, markers: np.ndarray) -> np.ndarray:
+        """A parameter vector with zero errors and the given marker points (M, 3)."""
+        theta = np.zeros(self.n_params)
+        theta[self.marker_slice] = np.asarray(markers, dtype=float).ravel()
+        return theta
+
+    def marker_points(self, theta: np.ndarray) -> np.ndarray:
+        return theta[self.marker_slice].reshape(-1, 3)
+
+    def effective_joints(self, theta: np.ndarray, Q: np.ndarray, tau: np.ndarray | None = None,
+                         direction: np.ndarray | None = None) -> np.ndarray:
+        """Joint values after compliance (c * tau) and backlash (b * approach direction)."""
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        out = Q.copy()
+        if tau is not None:
+            out = out + theta[self.compliance_slice] * tau
+        if direction is not None:
+            out = out + theta[self.backlash_slice] * direction
+        return out
+
+    def _propagate(self, theta: np.ndarray, Qeff: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+        """World (tracker) frame after each placement, and the tool_link frame, for every pose."""
+        n = len(Qeff)
+        T = np.broadcast_to(np.eye(4), (n, 4, 4))
+        frames = []
+        for k, pl in enumerate(self.placements):
+            T = T @ (pl.origin @ exp6(theta[6 * k: 6 * k + 6]))
+            frames.append(T)
+            if pl.motion is not None:
+                q = Qeff[:, pl.joint_index]
+                M = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+                if pl.motion == "revolute":
+                    M[:, :3, :3] = axis_rotations(pl.axis, q)
+                else:
+                    M[:, :3, 3] = q[:, None] * pl.axis
+                T = T @ M
+        return frames, T
+
+    def tool_frames(self, theta: np.ndarray, Q: np.ndarray, tau: np.ndarray | None = None,
+                    direction: np.ndarray | None = None) -> np.ndarray:
+        """tool_link poses in the tracker frame, (N, 4, 4)."""
+        return self._propagate(theta, self.effective_joints(theta, Q, tau, direction))[1]
+
+    def markers(self, theta: np.ndarray, Q: np.ndarray, tau: np.ndarray | None = None,
+                direction: np.ndarray | None = None) -> np.ndarray:
+        """Marker positions in the tracker frame [m], (N, M, 3)."""
+        T = self.tool_frames(theta, Q, tau, direction)
+        m = self.marker_points(theta)
+        return np.einsum("nij,mj->nmi", T[:, :3, :3], m) + T[:, None, :3, 3]
+
+    def jacobian(self, theta: np.ndarray, Q: np.ndarray, tau: np.ndarray | None = None,
+                 direction: np.ndarray | None = None) -> np.ndarray:
+        """d markers / d theta, (N, M, 3, P): analytic, exact at any theta (uses exp's right Jacobian)."""
+        Qeff = self.effective_joints(theta, Q, tau, direction)
+        frames, T = self._propagate(theta, Qeff)
+        m = self.marker_points(theta)
+        p = np.einsum("nij,mj->nmi", T[:, :3, :3], m) + T[:, None, :3, 3]
+        n, nm = p.shape[:2]
+        J = np.zeros((n, nm, 3, self.n_params))
+        dq = np.zeros((n, nm, 3, self.n_joints))
+        for k, (pl, F) in enumerate(zip(self.placements, frames)):
+            R, o = F[:, :3, :3], F[:, :3, 3]
+            d = p - o[:, None, :]
+            Jv = np.broadcast_to(R[:, None], (n, nm, 3, 3))
+            Jw = np.stack([np.cross(R[:, None, :, i], d) for i in range(3)], axis=-1)
+            J[..., 6 * k: 6 * k + 6] = np.concatenate([Jv, Jw], axis=-1) @ right_jacobian(theta[6 * k: 6 * k + 6])
+            if pl.motion is not None:
+                a = R @ pl.axis
+                col = np.cross(a[:, None, :], d) if pl.motion == "revolute" else np.broadcast_to(a[:, None, :], d.shape)
+                dq[..., pl.joint_index] = col
+        ms = self.marker_slice
+        for j in range(nm):
+            J[:, j, :, ms.start + 3 * j: ms.start + 3 * j + 3] = T[:, :3, :3]
+        if tau is not None:
+            J[..., self.compliance_slice] = dq * tau[:, None, None, :]
+        if direction is not None:
+            J[..., self.backlash_slice] = dq * direction[:, None, None, :]
+        return J
+
+
+def _axis_index(axis: np.ndarray, joint: str, path: str) -> int:
+    i = int(np.argmax(np.abs(axis)))
+    if abs(abs(axis[i]) - 1.0) > 1e-9:
+        raise CalibError(
+            f"axis {axis.tolist()} is not along x, y or z of the joint frame; rotate the joint origin "
+            "so the axis is a coordinate axis (calib names offsets per axis)", path, f"joint '{joint}'")
+    return i
+
+
+def build_model(urdf: Urdf, base_link: str, tool_link: str, markers: list[str],
+                joints: tuple[str, ...] | None = None,
+                ranges: dict[str, tuple[float | None, float | None]] | None = None) -> KinematicModel:
+    """The calibration model of the chain base_link -> tool_link of a URDF.
+
+    Movable joints on the chain that `joints` leaves out are held at zero.
+    """
+    chain = urdf.chain(base_link, tool_link)
+    movable = [j.name for j in chain if j.movable]
+    selected = list(joints) if joints is not None else movable
+    for name in selected:
+        if name not in movable:
+            raise CalibError(
+                f"joint '{name}' is not a movable joint on the chain {base_link} -> {tool_link}; "
+                f"the chain's movable joints are: {', '.join(movable)}", urdf.path, "field joints")
+    selected = [j for j in movable if j in selected]  # chain order
+    ranges = ranges or {}
+    placements = [Placement("base", np.eye(4), None, np.zeros(3), None)]
+    params: list[Parameter] = placement_parameters("base", None, None)
+    lower, upper, types = [], [], []
+    for j in chain:
+        if j.name in selected:
+            motion = "prismatic" if j.type == "prismatic" else "revolute"
+            ax = _axis_index(j.axis, j.name, urdf.path)
+            idx = selected.index(j.name)
+            lo, hi = ranges.get(j.name, (None, None))
+            lower.append(j.lower if lo is None else lo)
+            upper.append(j.upper if hi is None else hi)
+            types.append(motion)
+        else:
+            motion, ax, idx = None, None, None
+        placements.append(Placement(j.name, j.origin, motion, j.axis, idx))
+        params += placement_parameters(j.name, motion, ax)
+    for m in markers:
+        params += marker_parameters(m)
+    params += joint_term_parameters(selected, types)
+    return KinematicModel(tuple(placements), tuple(selected), tuple(types), np.array(lower),
+                          np.array(upper), tuple(markers), tuple(params))

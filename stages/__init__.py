@@ -1,0 +1,1 @@
+"""The pipeline stages: each a plain function from inputs to artifacts in a run folder."""

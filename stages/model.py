@@ -1,0 +1,126 @@
+"""`calib model`: cell.yaml -> model.yaml (parameters, identifiable set, Jacobian conditioning)."""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from calibcli.artifacts import atomic_write_text, write_yaml
+from calibcli.cell import Cell, load_cell
+from calibcli.errors import CalibError
+from calibcli.identifiability import DEFAULT_TOL, Identifiability, analyse, random_configurations
+from calibcli.kinematics import KinematicModel, build_model
+from calibcli.run import MODEL
+from calibcli.urdf import Urdf, parse_urdf
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ModelResult:
+    path: Path
+    model: KinematicModel
+    analysis: Identifiability
+    counts: dict[str, int]
+
+
+def placeholder_markers(cell: Cell) -> np.ndarray:
+    """Marker points for the rank analysis: the cell's, or a fixed spread for unknown ones."""
+    pts = []
+    for k, (name, p) in enumerate(cell.markers.items()):
+        if p is None:
+            a = 2 * np.pi * k / 5
+            p = np.array([0.06 * np.cos(a), 0.06 * np.sin(a), 0.05 + 0.02 * k])
+        pts.append(p)
+    return np.array(pts)
+
+
+def check_against_pinocchio(urdf: Urdf, model: KinematicModel, cell: Cell, Q: np.ndarray) -> None:
+    """Pinocchio's forward kinematics of tool_link must equal ours (same URDF reading)."""
+    import pinocchio as pin
+
+    try:
+        pm = pin.buildModelFromXML(urdf.text)
+    except Exception as exc:  # noqa: BLE001 - Pinocchio raises plain RuntimeError/ValueError
+        raise CalibError(f"Pinocchio cannot load it: {exc}", urdf.path) from None
+    data = pm.createData()
+    fb, ft = pm.getFrameId(cell.base_link), pm.getFrameId(cell.tool_link)
+    theta = model.zero_theta(np.zeros((len(model.marker_names), 3)))
+    ours = model.tool_frames(theta, Q)
+    for q, T in zip(Q, ours):
+        qf = pin.neutral(pm)
+        for name, v in zip(model.joint_names, q):
+            jid = pm.getJointId(name)
+            i = pm.joints[jid].idx_q
+            if pm.nqs[jid] == 2:
+                qf[i], qf[i + 1] = np.cos(v), np.sin(v)
+            else:
+                qf[i] = v
+        pin.framesForwardKinematics(pm, data, qf)
+        ref = (data.oMf[fb].inverse() * data.oMf[ft]).homogeneous
+        if np.abs(ref - T).max() > 1e-9:
+            raise CalibError("Pinocchio and calib disagree on the forward kinematics of this URDF "
+                             "(unsupported joint type or mimic joint on the chain?)", urdf.path)
+
+
+def run_model(run: Path, cell_path: Path, seed: int = 0, configurations: int = 60,
+              tol: float = DEFAULT_TOL) -> ModelResult:
+    """Build the calibration model of a cell and write RUN/model.yaml."""
+    cell = load_cell(cell_path)
+    if cell.urdf_path is not None:
+        urdf_file = cell.urdf_path
+    else:
+        urdf_file = run / "robot.urdf"
+    urdf = parse_urdf(cell.urdf_text, str(urdf_file))
+    model = build_model(urdf, cell.base_link, cell.tool_link, list(cell.markers), cell.joints, cell.ranges)
+    if model.n_joints == 0:
+        raise CalibError("no movable joint between base_link and tool_link", cell.path, "field robot")
+    Q = random_configurations(model, configurations, seed)
+    check_against_pinocchio(urdf, model, cell, Q[:3])
+    markers = placeholder_markers(cell)
+    J = model.jacobian(model.zero_theta(markers), Q)
+    geometric = [i for i, p in enumerate(model.parameters) if p.geometric]
+    result = analyse(J, model, geometric, tol)
+    kept = set(result.kept)
+    counts = Counter()
+    for i in result.kept:
+        g = model.parameters[i].group
+        counts["base" if g == "base" else "markers" if g == "markers" else "robot"] += 1
+    params = []
+    for i, p in enumerate(model.parameters):
+        nominal = 0.0
+        if p.group == "markers":
+            m = cell.markers[p.element]
+            nominal = None if m is None else float(m["xyz".index(p.axis)])
+        entry = {"name": p.name, "group": p.group, "element": p.element, "axis": p.axis, "unit": p.unit,
+                 "nominal": nominal, "identifiable": (i in kept) if p.geometric else None}
+        if p.geometric:
+            entry["pivot"] = round(result.pivots.get(i, 0.0), 12)
+        if i in result.dropped:
+            entry["absorbed_by"] = [model.parameters[k].name for k, _ in result.dropped[i]]
+        params.append(entry)
+    body = {
+        "cell": {"name": cell.name, "path": str(cell.path)},
+        "robot": {"urdf": str(urdf_file), "base_link": cell.base_link, "tool_link": cell.tool_link,
+                  "chain": [pl.name for pl in model.placements[1:]]},
+        "joints": [{"name": n, "type": t, "lower": float(lo), "upper": float(hi)}
+                   for n, t, lo, hi in zip(model.joint_names, model.joint_types, model.lower, model.upper)],
+        "markers": {m: (None if v is None else v.tolist()) for m, v in cell.markers.items()},
+        "identifiability": {
+            "method": "column-normalised QR, pivoting in priority order (base, markers, joints base-to-tip)",
+            "configurations": configurations, "seed": seed, "tolerance": tol,
+            "n_parameters": len(geometric), "rank": len(result.kept),
+            "identifiable": {"base": counts["base"], "robot": counts["robot"], "markers": counts["markers"]},
+            "condition_number": result.condition_number,
+        },
+        "parameters": params,
+    }
+    if cell.urdf_path is None:
+        atomic_write_text(urdf_file, cell.urdf_text)
+    path = write_yaml(run / MODEL, "calib/model", body, {"cell": cell.path, "urdf": urdf_file})
+    log.info("model: %d of %d geometric parameters identifiable", len(kept), len(geometric))
+    return ModelResult(path, model, result, dict(counts))
