@@ -27,6 +27,20 @@ SCHEMA_VERSIONS = {
 }
 
 
+_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_Dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
+def load_yaml_text(text: str) -> Any:
+    """yaml.safe_load with the C loader when available (model.yaml is large)."""
+    return yaml.load(text, Loader=_Loader)
+
+
+def dump_yaml(doc: Any, width: int = 120) -> str:
+    """Block-style YAML with flow-style leaves, keys in insertion order."""
+    return yaml.dump(_plain(doc), Dumper=_Dumper, sort_keys=False, default_flow_style=None, width=width)
+
+
 def sha256_file(path: str | Path) -> str:
     """sha256 of a file's content, leaving out an artifact's own `created:` header line.
 
@@ -101,7 +115,7 @@ def write_yaml(path: str | Path, schema: str, body: dict[str, Any], inputs: dict
     """Write a YAML artifact: header first, then body."""
     path = Path(path)
     doc = make_header(schema, path, inputs) | _plain(body)
-    atomic_write_text(path, yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=120))
+    atomic_write_text(path, dump_yaml(doc))
     return path
 
 
@@ -133,7 +147,7 @@ def read_yaml(path: str | Path, schema: str, rerun: str, check_inputs: bool = Tr
     if not path.is_file():
         raise CalibError(f"not found; run `{rerun}` first", path)
     try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+        doc = load_yaml_text(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:
         raise CalibError(f"not valid YAML ({exc}); rerun `{rerun}`", path) from None
     if not isinstance(doc, dict):
@@ -148,7 +162,7 @@ def write_csv(path: str | Path, schema: str, frame, inputs: dict[str, Path],
     """Write a CSV artifact whose first lines are '# ' + YAML header (and meta)."""
     path = Path(path)
     header = make_header(schema, path, inputs) | _plain(meta or {})
-    lines = yaml.safe_dump(header, sort_keys=False, default_flow_style=None, width=10_000).splitlines()
+    lines = dump_yaml(header, width=10_000).splitlines()
     text = "".join(f"# {line}\n" for line in lines) + frame.to_csv(index=False, float_format="%.10g", lineterminator="\n")
     atomic_write_text(path, text)
     return path
@@ -163,7 +177,7 @@ def split_csv_header(text: str) -> tuple[dict[str, Any], str]:
         head.append(lines[i][2:] if lines[i].startswith("# ") else lines[i][1:])
         i += 1
     body = lines[i:]
-    header = yaml.safe_load("".join(head)) if head else {}
+    header = load_yaml_text("".join(head)) if head else {}
     return (header or {}), "".join(body)
 
 

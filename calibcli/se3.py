@@ -19,16 +19,15 @@ def rpy_to_matrix(rpy) -> np.ndarray:
 
 
 def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
-    """Rotation matrix -> URDF roll-pitch-yaw [rad], the inverse of `rpy_to_matrix`."""
-    sp = -R[2, 0]
-    if abs(sp) < 1.0 - 1e-12:
-        pitch = np.arcsin(sp)
-        roll = np.arctan2(R[2, 1], R[2, 2])
-        yaw = np.arctan2(R[1, 0], R[0, 0])
-    else:  # gimbal lock: put everything in yaw
-        pitch = np.pi / 2 * np.sign(sp)
-        roll = 0.0
-        yaw = np.arctan2(-R[0, 1], R[1, 1])
+    """Rotation matrix -> URDF roll-pitch-yaw [rad], the inverse of `rpy_to_matrix`.
+
+    Roll first, then pitch and yaw from R Rx(roll)^T = Rz(yaw) Ry(pitch): accurate up to and at
+    gimbal lock (pitch = +-pi/2, where roll is taken from what is left and yaw absorbs the rest).
+    """
+    roll = np.arctan2(R[2, 1], R[2, 2])
+    cr, sr = np.cos(roll), np.sin(roll)
+    pitch = np.arctan2(-R[2, 0], R[2, 1] * sr + R[2, 2] * cr)
+    yaw = np.arctan2(R[0, 2] * sr - R[0, 1] * cr, R[1, 1] * cr - R[1, 2] * sr)
     return np.array([roll, pitch, yaw])
 
 
@@ -73,13 +72,15 @@ def exp6(xi: np.ndarray) -> np.ndarray:
     v, w = np.asarray(xi[:3], float), np.asarray(xi[3:], float)
     th = float(np.linalg.norm(w))
     W = skew(w)
-    if th < 1e-9:
-        R = np.eye(3) + W
-        V = np.eye(3) + 0.5 * W
+    if th < 1e-2:  # Taylor series: the closed forms below cancel catastrophically here
+        t2 = th * th
+        a = 1 - t2 / 6 * (1 - t2 / 20)
+        b = 0.5 - t2 / 24 * (1 - t2 / 30)
+        c = 1 / 6 - t2 / 120 * (1 - t2 / 42)
     else:
-        a, b = np.sin(th) / th, (1 - np.cos(th)) / th**2
-        R = np.eye(3) + a * W + b * W @ W
-        V = np.eye(3) + b * W + (th - np.sin(th)) / th**3 * W @ W
+        a, b, c = np.sin(th) / th, (1 - np.cos(th)) / th**2, (th - np.sin(th)) / th**3
+    R = np.eye(3) + a * W + b * W @ W
+    V = np.eye(3) + b * W + c * W @ W
     T = np.eye(4)
     T[:3, :3] = R
     T[:3, 3] = V @ v
@@ -87,24 +88,28 @@ def exp6(xi: np.ndarray) -> np.ndarray:
 
 
 def log6(T: np.ndarray) -> np.ndarray:
-    """SE(3) logarithm: the twist whose `exp6` is T."""
+    """SE(3) logarithm: the twist whose `exp6` is T (rotation angle in [0, pi])."""
     R, t = T[:3, :3], T[:3, 3]
-    cos = np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)
-    th = float(np.arccos(cos))
-    if th < 1e-9:
-        w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2
-    elif np.pi - th < 1e-6:
-        B = (R + np.eye(3)) / 2
+    c = float(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0))
+    sv = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2  # sin(th) * axis
+    s = float(np.linalg.norm(sv))
+    th = float(np.arctan2(s, c))  # well conditioned at 0 and pi, unlike arccos
+    if c < 0 and s < 1e-3:  # near pi: the axis from the symmetric part, its sign from sv
+        B = ((R + R.T) / 2 - c * np.eye(3)) / (1 - c)  # = axis axis^T
         k = int(np.argmax(np.diag(B)))
-        axis = B[:, k] / np.sqrt(max(B[k, k], 1e-300))
-        w = axis / np.linalg.norm(axis) * th
+        axis = B[:, k] / np.linalg.norm(B[:, k])
+        if axis @ sv < 0:
+            axis = -axis
+        w = th * axis
     else:
-        w = th / (2 * np.sin(th)) * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+        w = (th / s if s > 1e-300 else 1.0) * sv
     W = skew(w)
-    if th < 1e-9:
-        Vinv = np.eye(3) - 0.5 * W
+    if th < 5e-2:  # Taylor series of (1 - th sin th / (2 (1 - cos th))) / th^2
+        t2 = th * th
+        k2 = 1 / 12 + t2 / 720 + t2 * t2 / 30240
     else:
-        Vinv = np.eye(3) - 0.5 * W + (1 / th**2) * (1 - (th * np.sin(th)) / (2 * (1 - np.cos(th)))) * W @ W
+        k2 = (1 - 0.5 * th / np.tan(0.5 * th)) / th**2
+    Vinv = np.eye(3) - 0.5 * W + k2 * W @ W
     return np.concatenate([Vinv @ t, w])
 
 

@@ -1,11 +1,43 @@
-"""`calib identify`: not built yet."""
+"""`calib identify RUN`."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Optional
+
 import typer
 
+from ..console import print_table, stage_command
 
-def command() -> None:
-    """Not built yet."""
-    typer.echo("calib identify: not built yet", err=True)
-    raise typer.Exit(2)
+
+def _groups(text: Optional[str]) -> tuple[str, ...]:
+    return tuple(g.strip() for g in text.split(",") if g.strip()) if text else ()
+
+
+@stage_command
+def command(
+    run: Path = typer.Argument(..., help="Run folder with model.yaml and measurements/calibration.csv."),
+    solver: str = typer.Option("gauss-newton", help="gauss-newton, levenberg-marquardt, gradient-descent or svd."),
+    model: str = typer.Option("geometric", help="geometric[+compliance][+backlash]."),
+    fix: Optional[str] = typer.Option(None, help="Groups to hold at nominal, comma separated "
+                                      "(base, markers, offsets, translations, rotations, compliance, backlash)."),
+    free: Optional[str] = typer.Option(None, help="Estimate only these robot groups (base and markers stay free), "
+                                       "e.g. --free offsets."),
+    max_iterations: Optional[int] = typer.Option(None, help="Iteration cap (default per solver)."),
+    tol: float = typer.Option(1e-8, help="Stop when the cost's relative improvement is below this."),
+    reject_sigma: float = typer.Option(5.0, help="Reject readings beyond this many robust sigmas (0: keep all)."),
+) -> None:
+    """Identify the robot's parameters from the calibration measurements."""
+    from stages.identify import IdentifyOptions, run_identify
+
+    res = run_identify(run, IdentifyOptions(solver, model, _groups(fix), _groups(free), max_iterations, tol,
+                                            reject_sigma))
+    d = res.doc
+    rows = [["model", d["model"]], ["solver", d["solver"]["name"]], ["iterations", d["solver"]["iterations"]],
+            ["stopping", d["solver"]["stopping"]], ["free parameters", d["counts"]["free"]],
+            ["unidentifiable here", d["counts"]["unidentifiable"]],
+            ["readings used / rejected", f"{d['data']['used']} / {d['data']['rejected']}"],
+            ["residual RMS (mm)", f"{1e3 * d['residuals']['rms']:.4f}"],
+            ["residual max (mm)", f"{1e3 * d['residuals']['max']:.4f}"],
+            ["seconds", d["timing"]["seconds"]]]
+    print_table(str(res.path), ["identify", "value"], rows)

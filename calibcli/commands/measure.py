@@ -1,11 +1,51 @@
-"""`calib measure`: not built yet."""
+"""`calib measure RUN --driver sim|csv|... [--set calibration|verification]`."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Optional
+
 import typer
 
+from ..console import print_table, stage_command
 
-def command() -> None:
-    """Not built yet."""
-    typer.echo("calib measure: not built yet", err=True)
-    raise typer.Exit(2)
+SIM = "Simulated robot (--driver sim)"
+FILES = "Files (--driver csv / rosbag)"
+LIVE = "Live robot (--driver exec)"
+
+
+@stage_command
+def command(
+    run: Path = typer.Argument(..., help="Run folder (made by `calib model`)."),
+    driver: str = typer.Option("sim", "--driver", "-d", help="sim, csv, rosbag, exec, or a plugin's name."),
+    set_name: str = typer.Option("calibration", "--set", help="calibration or verification."),
+    poses: Optional[int] = typer.Option(None, help="Random poses inside the joint ranges instead of the selection."),
+    seed: int = typer.Option(0, help="Seed of the simulated robot, its noise and random poses."),
+    restart: bool = typer.Option(False, help="Start the campaign over instead of resuming it."),
+    retries: int = typer.Option(1, help="Times a failed pose (timeout, tracker lost, too noisy) is retried."),
+    noise: Optional[float] = typer.Option(None, help="Tracker noise [m] per axis (default: cell's tracker.noise).", rich_help_panel=SIM),
+    dropouts: float = typer.Option(0.0, help="Probability that a marker is not seen.", rich_help_panel=SIM),
+    outliers: float = typer.Option(0.0, help="Probability of a 5-20 mm tracker glitch per marker.", rich_help_panel=SIM),
+    compliance: float = typer.Option(0.0, help="Typical joint compliance [rad/(N m)] of the true robot.", rich_help_panel=SIM),
+    backlash: float = typer.Option(0.0, help="Typical joint half play [rad] of the true robot.", rich_help_panel=SIM),
+    placement_error: float = typer.Option(1.0e-3, help="1-sigma translation error per joint placement [m].", rich_help_panel=SIM),
+    rotation_error: float = typer.Option(1.5e-3, help="1-sigma rotation error per joint placement [rad].", rich_help_panel=SIM),
+    marker_error: float = typer.Option(0.5e-3, help="1-sigma error of each marker point [m].", rich_help_panel=SIM),
+    delay: float = typer.Option(0.0, help="Seconds to wait per pose (rehearse a campaign's timing).", rich_help_panel=SIM),
+    file: Optional[Path] = typer.Option(None, "--file", help="CSV file to import.", rich_help_panel=FILES),
+    map_file: Optional[Path] = typer.Option(None, "--map", help="Column map YAML for --driver csv.", rich_help_panel=FILES),
+    bag: Optional[Path] = typer.Option(None, "--bag", help="ROS 1/2 bag to replay (--driver rosbag).", rich_help_panel=FILES),
+    bridge: Optional[str] = typer.Option(None, "--command", help="Bridge process speaking calib's JSON-lines protocol.", rich_help_panel=LIVE),
+) -> None:
+    """Measure the planned poses (or import a file): one synchronised row per pose, resumable."""
+    from stages.measure import run_measure
+
+    options = {"noise": noise, "dropouts": dropouts, "outliers": outliers, "compliance": compliance,
+               "backlash": backlash, "placement_error": placement_error, "rotation_error": rotation_error,
+               "marker_error": marker_error, "delay": delay, "file": file, "map": map_file, "bag": bag,
+               "command": bridge}
+    res = run_measure(run, driver, set_name, options, poses=poses, seed=seed, restart=restart, retries=retries)
+    rows = [[k, v] for k, v in sorted(res.counts.items())]
+    rows += [["measured now", res.measured_now], ["already on disk", res.skipped],
+             ["seconds", f"{res.seconds:.1f}"]]
+    print_table(f"{res.path} ({res.driver})", ["status", "poses"], rows)

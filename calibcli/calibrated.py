@@ -1,0 +1,50 @@
+"""The identified robot (from identified.yaml): predictions with compliance and backlash included."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .artifacts import read_yaml
+from .kinematics import KinematicModel
+from .run import IDENTIFIED, RunContext
+
+
+@dataclass(frozen=True)
+class CalibratedRobot:
+    """A model with its tracker -> base transform and a full parameter vector."""
+
+    ctx: RunContext
+    model: KinematicModel  # base placement = identified tracker -> base_link
+    theta: np.ndarray
+    compliance: bool
+    backlash: bool
+
+    def torques(self, Q: np.ndarray) -> np.ndarray | None:
+        if not self.compliance:
+            return None
+        from .simulation import cell_gravity_torques
+
+        return cell_gravity_torques(self.ctx, Q)
+
+    def markers(self, Q: np.ndarray, direction: np.ndarray | None = None) -> np.ndarray:
+        """Predicted marker positions in the tracker frame, (N, M, 3)."""
+        d = direction if self.backlash else None
+        if d is not None:
+            d = np.nan_to_num(d)
+        return self.model.markers(self.theta, Q, self.torques(Q), d)
+
+    def tool_frames(self, Q: np.ndarray, direction: np.ndarray | None = None) -> np.ndarray:
+        d = np.nan_to_num(direction) if (self.backlash and direction is not None) else None
+        return self.model.tool_frames(self.theta, Q, self.torques(Q), d)
+
+
+def load_calibrated(ctx: RunContext, path: Path | None = None) -> CalibratedRobot:
+    path = path or ctx.run / IDENTIFIED
+    doc = read_yaml(path, "calib/identified", rerun=f"calib identify {ctx.run}")
+    T = np.array(doc["tracker_to_base"]["matrix"], float)
+    terms = doc["model"].split("+")
+    return CalibratedRobot(ctx, ctx.model.with_base(T), np.array(doc["theta"], float),
+                           "compliance" in terms, "backlash" in terms)

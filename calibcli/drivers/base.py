@@ -1,0 +1,86 @@
+"""The driver interface: turn a plan of joint targets into readings, one pose at a time."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..errors import CalibError
+from ..measurements import Reading
+from ..run import RunContext
+
+BUILTIN = {
+    "sim": "calibcli.drivers.sim:SimDriver",
+    "csv": "calibcli.drivers.csvfile:CsvDriver",
+}
+
+
+@dataclass(frozen=True)
+class PlannedPose:
+    """A joint target to visit; approach poses are visited but not measured."""
+
+    pose: str
+    q: np.ndarray
+    kind: str = "measure"
+
+
+class Driver(ABC):
+    """One source of measurements. Subclasses implement `readings` (and may use `options`)."""
+
+    name: ClassVar[str] = ""
+    #: True when the driver follows the plan (resumable pose by pose); False for importers
+    #: that read whatever a file holds.
+    follows_plan: ClassVar[bool] = True
+
+    def __init__(self, ctx: RunContext, set_name: str, options: dict[str, Any]):
+        self.ctx = ctx
+        self.set_name = set_name
+        self.options = options
+        self.start_q: np.ndarray | None = None
+
+    def resume_from(self, q: np.ndarray | None, direction: np.ndarray | None) -> None:
+        """Where the robot was when the campaign stopped, and its joints' approach sides (None: fresh)."""
+        self.start_q = q
+        self.start_dir = direction
+
+    def meta(self) -> dict[str, Any]:
+        """Settings recorded in the measurement file's header."""
+        return {}
+
+    @abstractmethod
+    def readings(self, plan: list[PlannedPose]) -> Iterator[Reading]:
+        """Yield one Reading per pose of `plan` (poses already measured are left out of it)."""
+
+    def close(self) -> None:
+        """Release hardware, processes or files."""
+
+
+def _entry_points() -> dict[str, str]:
+    from importlib.metadata import entry_points
+
+    found = dict(BUILTIN)
+    for ep in entry_points(group="calib.drivers"):
+        found[ep.name] = ep.value
+    return found
+
+
+def available_drivers() -> list[str]:
+    return sorted(_entry_points())
+
+
+def load_driver(name: str) -> type[Driver]:
+    """The driver class registered under `name`."""
+    import importlib
+
+    found = _entry_points()
+    if name not in found:
+        raise CalibError(f"unknown driver '{name}'; available: {', '.join(sorted(found))}")
+    module, _, attr = found[name].partition(":")
+    cls = getattr(importlib.import_module(module), attr)
+    if not (isinstance(cls, type) and issubclass(cls, Driver)):
+        raise CalibError(f"driver '{name}' ({found[name]}) is not a calib Driver subclass")
+    return cls

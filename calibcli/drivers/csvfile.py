@@ -1,0 +1,159 @@
+"""`--driver csv --file F [--map MAP.yaml]`: import measurements from a CSV file.
+
+Default columns: `pose`, `q_<joint>` (or the bare joint name), `<marker>_x/_y/_z` in metres in
+the tracker frame (blank = not seen). A map YAML names other columns:
+    pose: shipped_row                 # pose id column (default: pose, else the row number)
+    time: t_start_robot
+    joints: {arm_1_joint: a1}         # model joint -> column
+    markers: {p1: [x1, y1, z1]}       # model marker -> its three columns
+    std: {column: marker_std_mm, scale: 0.001}   # marker spread, one column for all markers
+    scale: {length: 0.001}            # multiply marker coordinates (e.g. mm -> m)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import CalibError
+from ..measurements import Reading
+from .base import Driver, PlannedPose
+
+LIMIT_TOL_ABS = 1e-3  # [rad or m] values this far past a limit are accepted (real data sits on limits)
+LIMIT_TOL_REL = 0.005  # ... or this fraction of the joint range, whichever is larger
+
+
+def check_joint_values(Q: np.ndarray, ctx, path: Path, rows: list[str], columns: list[str]) -> None:
+    """Refuse values past the limits (beyond a small tolerance) or that look like degrees."""
+    m = ctx.model
+    for j, name in enumerate(m.joint_names):
+        lo, hi = m.lower[j], m.upper[j]
+        tol = max(LIMIT_TOL_ABS, LIMIT_TOL_REL * (hi - lo))
+        bad = np.flatnonzero((Q[:, j] < lo - tol) | (Q[:, j] > hi + tol))
+        if len(bad) == 0:
+            continue
+        i = bad[0]
+        v = Q[i, j]
+        if m.joint_types[j] == "revolute" and np.all(np.abs(Q[:, j]) <= 360.0) and \
+                np.all((np.radians(Q[:, j]) >= lo - tol) & (np.radians(Q[:, j]) <= hi + tol)):
+            hint = "it looks like degrees: give radians"
+        elif m.joint_types[j] == "prismatic" and np.all(Q[:, j] / 1000.0 <= hi + tol):
+            hint = "it looks like millimetres: give metres"
+        else:
+            hint = f"outside the joint range [{lo:.6g}, {hi:.6g}]; check the column or the cell's joint range"
+        raise CalibError(f"value {v:.6g} is {hint}", path, f"row {rows[i]}, column {columns[j]}")
+
+
+class CsvDriver(Driver):
+    """Reads every row of a CSV file; rows are taken in file order as the visiting order."""
+
+    name = "csv"
+    follows_plan = False
+
+    def __init__(self, ctx, set_name, options: dict[str, Any]):
+        super().__init__(ctx, set_name, options)
+        if not options.get("file"):
+            raise CalibError("--driver csv needs --file F")
+        self.path = Path(options["file"])
+        self.map: dict[str, Any] = {}
+        if options.get("map"):
+            import yaml
+
+            mp = Path(options["map"])
+            if not mp.is_file():
+                raise CalibError("column map not found", mp)
+            self.map = yaml.safe_load(mp.read_text(encoding="utf-8")) or {}
+            self.map_path = mp
+
+    def meta(self) -> dict[str, Any]:
+        return {"source": str(self.path.resolve()), "map": self.map}
+
+    def _column(self, frame, wanted: list[str], what: str) -> str:
+        for c in wanted:
+            if c in frame.columns:
+                return c
+        raise CalibError(f"no column for {what} (looked for {', '.join(wanted)}); add it or map it with --map",
+                         self.path)
+
+    def readings(self, plan: list[PlannedPose]) -> Iterator[Reading]:
+        import pandas as pd
+
+        if not self.path.is_file():
+            raise CalibError("measurement file not found", self.path)
+        try:
+            frame = pd.read_csv(self.path, comment=None, skip_blank_lines=True)
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+            raise CalibError(f"cannot be read as CSV ({str(exc).strip().splitlines()[-1]})", self.path) from None
+        m = self.ctx.model
+        jmap = self.map.get("joints", {})
+        mmap = self.map.get("markers", {})
+        for key in jmap:
+            if key not in m.joint_names:
+                raise CalibError(f"maps joint '{key}', which the model does not have; joints are: "
+                                 + ", ".join(m.joint_names), getattr(self, "map_path", self.path), "field joints")
+        for key in mmap:
+            if key not in m.marker_names:
+                raise CalibError(f"maps marker '{key}', which the cell does not define; markers are: "
+                                 + ", ".join(m.marker_names), getattr(self, "map_path", self.path), "field markers")
+        jcols = [self._column(frame, [jmap[j]] if j in jmap else [f"q_{j}", j], f"joint {j}") for j in m.joint_names]
+        mcols = []
+        for name in m.marker_names:
+            cols = mmap.get(name, [f"{name}_{c}" for c in "xyz"])
+            for c in cols:
+                if c not in frame.columns:
+                    raise CalibError(f"no column '{c}' for marker {name}; add it or map it with --map", self.path)
+            mcols.append(cols)
+        pose_col = self.map.get("pose", "pose")
+        poses = [str(v) for v in frame[pose_col]] if pose_col in frame.columns else [f"r{i + 1:04d}" for i in range(len(frame))]
+        row_names = [str(i + 2) for i in range(len(frame))]  # file line numbers (line 1 = column names)
+        seen_ids: set[str] = set()
+        for i, p in enumerate(poses):
+            if p in seen_ids:
+                raise CalibError(f"pose id '{p}' appears twice", self.path, f"row {row_names[i]}, column {pose_col}")
+            seen_ids.add(p)
+
+        def numbers(col: str, allow_blank: bool) -> np.ndarray:
+            values = pd.to_numeric(frame[col], errors="coerce").to_numpy(float)
+            raw = frame[col]
+            text = np.isnan(values) & raw.notna().to_numpy()
+            blank = raw.isna().to_numpy()
+            bad = text | (~np.isfinite(values) & ~np.isnan(values))
+            if not allow_blank:
+                bad |= blank
+            if bad.any():
+                i = int(np.argmax(bad))
+                what = "is empty" if blank[i] else f"'{raw.iloc[i]}' is not a number"
+                raise CalibError(f"{what}; every pose needs finite joint values", self.path,
+                                 f"row {row_names[i]}, column {col}")
+            return values
+
+        Q = np.stack([numbers(c, False) for c in jcols], axis=1) if len(frame) else np.zeros((0, m.n_joints))
+        check_joint_values(Q, self.ctx, self.path, row_names, jcols)
+        length_scale = float((self.map.get("scale") or {}).get("length", 1.0))
+        P = np.stack([np.stack([numbers(c, True) for c in cols], axis=1) for cols in mcols], axis=1) * length_scale
+        partial = np.isnan(P).any(axis=2) & ~np.isnan(P).all(axis=2)
+        if partial.any():
+            i, k = np.argwhere(partial)[0]
+            raise CalibError(f"marker {m.marker_names[k]} has some coordinates blank; leave all three blank "
+                             "when it was not seen", self.path, f"row {row_names[i]}")
+        lost = np.isnan(P[..., 0]).all(axis=1)
+        if lost.any():
+            i = int(np.argmax(lost))
+            raise CalibError("no marker was seen in this row; remove the row or fill in the markers",
+                             self.path, f"row {row_names[i]}")
+        if np.nanmax(np.abs(P)) > 50.0:
+            raise CalibError(f"marker coordinates up to {np.nanmax(np.abs(P)):.4g}: give metres (or set "
+                             "scale.length in the map)", self.path)
+        std = None
+        spec = self.map.get("std")
+        if spec:
+            s = numbers(spec["column"], True) * float(spec.get("scale", 1.0))
+            std = np.repeat(s[:, None], len(m.marker_names), axis=1)
+        tcol = self.map.get("time", "time")
+        times = numbers(tcol, True) if tcol in frame.columns else np.zeros(len(frame))
+        for i in range(len(frame)):
+            yield Reading(poses[i], Q[i], P[i], "ok", float(np.nan_to_num(times[i])),
+                          None if std is None else std[i])

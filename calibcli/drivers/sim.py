@@ -1,0 +1,74 @@
+"""`--driver sim`: a simulated robot and tracker, with noise, dropouts, glitches, compliance, backlash."""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+
+from ..measurements import Reading, approach_directions
+from ..simulation import TruthSettings, truth_for_run
+from .base import Driver, PlannedPose
+
+
+class SimDriver(Driver):
+    """The robot reaches every target exactly; the tracker sees the true robot plus noise."""
+
+    name = "sim"
+
+    def __init__(self, ctx, set_name, options: dict[str, Any]):
+        super().__init__(ctx, set_name, options)
+        o = options
+        self.settings = TruthSettings(
+            seed=int(o.get("seed", 0)),
+            placement_translation=float(o.get("placement_error", 1.0e-3)),
+            placement_rotation=float(o.get("rotation_error", 1.5e-3)),
+            marker=float(o.get("marker_error", 0.5e-3)),
+            compliance=float(o.get("compliance", 0.0)),
+            backlash=float(o.get("backlash", 0.0)),
+        )
+        self.noise = float(o["noise"]) if o.get("noise") is not None else ctx.cell.tracker_noise
+        self.dropouts = float(o.get("dropouts", 0.0))
+        self.outliers = float(o.get("outliers", 0.0))
+        self.delay = float(o.get("delay", 0.0))
+        self.truth = truth_for_run(ctx, self.settings)
+        self.prev_q: np.ndarray | None = None
+        self.prev_dir: np.ndarray | None = None
+
+    def resume_from(self, q: np.ndarray | None, direction: np.ndarray | None) -> None:
+        super().resume_from(q, direction)
+        self.prev_q, self.prev_dir = q, direction
+
+    def meta(self) -> dict[str, Any]:
+        return {"sim": {"truth": self.settings.as_dict(), "noise": self.noise, "dropouts": self.dropouts,
+                        "outliers": self.outliers, "delay": self.delay}}
+
+    def readings(self, plan: list[PlannedPose]) -> Iterator[Reading]:
+        nm = len(self.ctx.model.marker_names)
+        for target in plan:
+            d = approach_directions(self.prev_q, self.prev_dir, target.q)
+            self.prev_q, self.prev_dir = target.q, d
+            if self.delay:
+                time.sleep(self.delay)
+            if target.kind != "measure":
+                yield Reading(target.pose, target.q, np.full((nm, 3), np.nan), "approach", time.time(),
+                              kind=target.kind)
+                continue
+            # one draw order per pose, so a resumed campaign sees the same noise as an unbroken one
+            rng = np.random.default_rng([self.settings.seed, int(self.set_name == "verification"),
+                                         int(hashlib.sha256(target.pose.encode()).hexdigest()[:15], 16)])
+            p = self.truth.markers(self.ctx, target.q[None, :], d[None, :])[0]
+            p = p + rng.normal(0, self.noise, p.shape)
+            glitch = rng.random(nm) < self.outliers
+            if glitch.any():
+                u = rng.normal(size=(nm, 3))
+                u /= np.linalg.norm(u, axis=1, keepdims=True)
+                p[glitch] += (u * rng.uniform(5e-3, 20e-3, (nm, 1)))[glitch]
+            seen = rng.random(nm) >= self.dropouts
+            p[~seen] = np.nan
+            status = "ok" if seen.any() else "tracker_lost"
+            std = np.where(seen, self.noise, np.nan)
+            yield Reading(target.pose, target.q.copy(), p, status, time.time(), std)

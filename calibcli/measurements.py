@@ -1,0 +1,194 @@
+"""Measurement files: one row per visited pose, appended and flushed as it is measured.
+
+Columns: pose, kind (measure|approach), status, time, q_<joint>..., <marker>_x/_y/_z...
+(tracker frame, blank when not seen), <marker>_std (spread [m], optional), dir_<joint>
+(sign of the joint's last motion: -1, 0 = unknown or no motion, +1).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .artifacts import atomic_write_text, dump_yaml, make_header, split_csv_header
+from .errors import CalibError
+
+STATUSES = ("ok", "unreachable", "timeout", "tracker_lost", "too_noisy", "approach")
+DIRECTION_TOL = 1e-6  # [rad or m] a joint that moved less than this has no new approach side
+
+
+def approach_directions(prev_q: np.ndarray | None, prev_dir: np.ndarray | None, q: np.ndarray) -> np.ndarray:
+    """Side from which each joint arrives at q: sign of its last motion (0 while unknown).
+
+    A joint that did not move since the previous pose keeps the side it came from.
+    """
+    q = np.asarray(q, float)
+    if prev_q is None:
+        return np.zeros(len(q))
+    step = q - prev_q
+    d = np.sign(np.where(np.abs(step) > DIRECTION_TOL, step, 0.0))
+    if prev_dir is not None:
+        d = np.where(d == 0, prev_dir, d)
+    return d
+
+
+@dataclass
+class Reading:
+    """What one pose gave: joint values read back, marker positions (NaN = not seen), status."""
+
+    pose: str
+    q: np.ndarray
+    markers: np.ndarray  # (M, 3) tracker frame [m]
+    status: str = "ok"
+    time: float = 0.0
+    std: np.ndarray | None = None  # (M,) spread of each marker over the reading [m]
+    kind: str = "measure"
+    message: str = ""
+
+
+def columns(joints: list[str], markers: list[str]) -> list[str]:
+    cols = ["pose", "kind", "status", "time"] + [f"q_{j}" for j in joints]
+    for m in markers:
+        cols += [f"{m}_x", f"{m}_y", f"{m}_z"]
+    cols += [f"{m}_std" for m in markers] + [f"dir_{j}" for j in joints] + ["message"]
+    return cols
+
+
+def _fmt(v: float) -> str:
+    return "" if v is None or not np.isfinite(v) else f"{v:.10g}"
+
+
+@dataclass
+class MeasurementLog:
+    """Append-only writer of a measurement file; reopening it resumes after the last full row."""
+
+    path: Path
+    joints: list[str]
+    markers: list[str]
+    done: dict[str, str] = field(default_factory=dict)  # pose id -> status of rows on disk
+    last_q: np.ndarray | None = None
+    last_dir: np.ndarray | None = None
+
+    @classmethod
+    def open(cls, path: Path, joints: list[str], markers: list[str], header: dict,
+             restart: bool = False) -> "MeasurementLog":
+        """Create the file (header + column names, atomically) or resume an existing one."""
+        log = cls(Path(path), list(joints), list(markers))
+        if restart or not log.path.exists():
+            text = "".join(f"# {line}\n" for line in _yaml_lines(header)) + ",".join(columns(joints, markers)) + "\n"
+            atomic_write_text(log.path, text)
+            return log
+        log._resume(header)
+        return log
+
+    def _resume(self, header: dict) -> None:
+        raw = self.path.read_bytes()
+        if raw and not raw.endswith(b"\n"):  # a row cut by a kill: drop the partial line
+            raw = raw[: raw.rfind(b"\n") + 1]
+            with open(self.path, "r+b") as f:
+                f.truncate(len(raw))
+        old, body = split_csv_header(raw.decode("utf-8"))
+        for key in ("driver", "set"):
+            if old.get(key) != header.get(key):
+                raise CalibError(f"holds a '{old.get('set')}' campaign of driver '{old.get('driver')}'; "
+                                 "use --restart to start over (the old rows are lost) or another --set", self.path)
+        if old.get("plan") != header.get("plan"):
+            raise CalibError("was started from another plan (the selection changed since); "
+                             "use --restart to measure the new plan", self.path)
+        if body.strip().splitlines()[0].split(",") != columns(self.joints, self.markers):
+            raise CalibError("its columns do not match the model's joints and markers; use --restart", self.path)
+        frame = read_frame(self.path, body, self.joints, self.markers)
+        self.done = dict(zip(frame["pose"], frame["status"]))
+        if len(frame):
+            self.last_q = frame[[f"q_{j}" for j in self.joints]].to_numpy(float)[-1]
+            self.last_dir = frame[[f"dir_{j}" for j in self.joints]].to_numpy(float)[-1]
+
+    def directions(self, q: np.ndarray) -> np.ndarray:
+        return approach_directions(self.last_q, self.last_dir, q)
+
+    def append(self, r: Reading) -> None:
+        """Write one row and flush it to disk before returning."""
+        d = self.directions(r.q)
+        std = r.std if r.std is not None else np.full(len(self.markers), np.nan)
+        cells = [r.pose, r.kind, r.status, f"{r.time:.6f}"] + [_fmt(v) for v in r.q]
+        cells += [_fmt(v) for v in np.asarray(r.markers, float).ravel()]
+        cells += [_fmt(v) for v in std] + [f"{int(v)}" for v in d] + [r.message.replace(",", ";").replace("\n", " ")]
+        with open(self.path, "a", encoding="utf-8", newline="\n") as f:
+            f.write(",".join(cells) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        self.done[r.pose] = r.status
+        self.last_q = np.asarray(r.q, float)
+        self.last_dir = d
+
+
+def _yaml_lines(header: dict) -> list[str]:
+    return dump_yaml(header, width=10_000).splitlines()
+
+
+def measurement_header(path: Path, driver: str, set_name: str, inputs: dict[str, Path], meta: dict) -> dict:
+    return make_header("calib/measurements", path, inputs) | {"driver": driver, "set": set_name} | meta
+
+
+def read_frame(path: Path, body: str, joints: list[str], markers: list[str]):
+    """Parse a measurement body, refusing rows with text or NaN where numbers are due."""
+    import pandas as pd
+
+    frame = pd.read_csv(io.StringIO(body), dtype={"pose": str, "kind": str, "status": str, "message": str},
+                        keep_default_na=False, na_values={c: [""] for c in columns(joints, markers)[3:]})
+    need = ["q_" + j for j in joints] + [f"{m}_{c}" for m in markers for c in "xyz"]
+    for col in need:
+        if col not in frame.columns:
+            raise CalibError(f"column '{col}' is missing", path)
+    for col in need + [f"dir_{j}" for j in joints if f"dir_{j}" in frame.columns]:
+        if frame[col].dtype == object:
+            bad = pd.to_numeric(frame[col], errors="coerce").isna() & (frame[col] != "")
+            row = int(np.argmax(bad.to_numpy()))
+            raise CalibError(f"'{frame[col].iloc[row]}' is not a number", path, f"row {row + 1}, column {col}")
+    return frame
+
+
+@dataclass(frozen=True)
+class MeasurementSet:
+    """The usable rows of a measurement file, as arrays."""
+
+    path: Path
+    header: dict
+    poses: list[str]
+    Q: np.ndarray  # (N, nj)
+    P: np.ndarray  # (N, M, 3), NaN where not seen
+    direction: np.ndarray  # (N, nj)
+    std: np.ndarray  # (N, M) NaN when unknown
+
+    @property
+    def n_readings(self) -> int:
+        return int(np.isfinite(self.P[..., 0]).sum())
+
+
+def load_measurements(path: Path, joints: list[str], markers: list[str], rerun: str) -> MeasurementSet:
+    """Read a measurement file and keep the rows measured with status ok."""
+    path = Path(path)
+    if not path.is_file():
+        raise CalibError(f"not found; run `{rerun}` first", path)
+    header, body = split_csv_header(path.read_text(encoding="utf-8"))
+    if header.get("schema") != "calib/measurements":
+        raise CalibError(f"is not a calib measurement file (schema {header.get('schema')!r}); "
+                         "import it with `calib measure RUN --driver csv --file F`", path)
+    frame = read_frame(path, body, joints, markers)
+    frame = frame[(frame["status"] == "ok") & (frame["kind"] == "measure")]
+    dup = frame["pose"][frame["pose"].duplicated()]
+    if len(dup):
+        raise CalibError(f"pose id '{dup.iloc[0]}' appears twice", path, "column pose")
+    Q = frame[[f"q_{j}" for j in joints]].to_numpy(float)
+    P = np.stack([frame[[f"{m}_x", f"{m}_y", f"{m}_z"]].to_numpy(float) for m in markers], axis=1) \
+        if len(frame) else np.zeros((0, len(markers), 3))
+    D = frame[[f"dir_{j}" for j in joints]].to_numpy(float) if len(frame) else np.zeros((0, len(joints)))
+    S = frame[[f"{m}_std" for m in markers]].to_numpy(float) if len(frame) else np.zeros((0, len(markers)))
+    if len(frame) and not np.all(np.isfinite(Q)):
+        row, col = np.argwhere(~np.isfinite(Q))[0]
+        raise CalibError("joint value is missing", path, f"pose {frame['pose'].iloc[row]}, column q_{joints[col]}")
+    return MeasurementSet(path, header, list(frame["pose"]), Q, P, np.nan_to_num(D), S)

@@ -1,0 +1,122 @@
+"""The simulated robot and tracker: a hidden true robot = nominal + random errors."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .artifacts import read_yaml, write_yaml
+from .errors import CalibError
+from .gravity import gravity_torques
+from .run import MODEL, TRUTH, RunContext
+from .se3 import inverse
+
+
+@dataclass(frozen=True)
+class TruthSettings:
+    """How far the true robot is from nominal (1-sigma), and its non-geometric effects."""
+
+    seed: int = 0
+    placement_translation: float = 1.0e-3  # [m] per axis per joint placement
+    placement_rotation: float = 1.5e-3  # [rad] per axis per joint placement (offsets included)
+    marker: float = 0.5e-3  # [m] per axis per marker point
+    compliance: float = 0.0  # [rad/(N m)] typical joint compliance; 0 = rigid
+    backlash: float = 0.0  # [rad] typical half play; 0 = none
+
+    def as_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+@dataclass
+class SimTruth:
+    """The true parameters (same layout as the model) and where the tracker is."""
+
+    settings: TruthSettings
+    theta: np.ndarray
+    tracker_to_base: np.ndarray
+    marker_points: np.ndarray
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def tau(self, ctx: RunContext, Q: np.ndarray) -> np.ndarray | None:
+        if self.settings.compliance == 0:
+            return None
+        return cell_gravity_torques(ctx, Q)
+
+    def markers(self, ctx: RunContext, Q: np.ndarray, direction: np.ndarray | None) -> np.ndarray:
+        """Noise-free true marker positions in the tracker frame."""
+        model = ctx.model.with_base(self.tracker_to_base)
+        use_dir = direction if self.settings.backlash else None
+        return model.markers(self.theta, Q, self.tau(ctx, Q), use_dir)
+
+
+def cell_gravity_torques(ctx: RunContext, Q: np.ndarray) -> np.ndarray:
+    """Gravity torques of the run's robot with its measurement tool, at each configuration."""
+    c = ctx.cell
+    return gravity_torques(ctx.urdf.text, c.base_link, c.tool_link, list(ctx.model.joint_names), Q,
+                           c.gravity, c.tool_mass, c.tool_com)
+
+
+def _random_rotation(rng: np.random.Generator) -> np.ndarray:
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def make_truth(ctx: RunContext, s: TruthSettings) -> SimTruth:
+    """Draw a true robot around the nominal one (seeded)."""
+    rng = np.random.default_rng(s.seed)
+    model = ctx.model
+    theta = np.zeros(model.n_params)
+    for k in range(1, len(model.placements)):
+        theta[6 * k: 6 * k + 3] = rng.normal(0, s.placement_translation, 3)
+        theta[6 * k + 3: 6 * k + 6] = rng.normal(0, s.placement_rotation, 3)
+    nominal = ctx.nominal_markers()
+    unknown = ~np.isfinite(nominal[:, 0])
+    nominal[unknown] = rng.uniform([-0.08, -0.08, 0.02], [0.08, 0.08, 0.15], (int(unknown.sum()), 3))
+    markers = nominal + rng.normal(0, s.marker, nominal.shape)
+    theta[model.marker_slice] = markers.ravel()
+    revolute = np.array([t == "revolute" for t in model.joint_types])
+    theta[model.compliance_slice] = s.compliance * rng.uniform(0.5, 1.5, model.n_joints) * revolute
+    theta[model.backlash_slice] = s.backlash * rng.uniform(0.5, 1.5, model.n_joints) * revolute
+    if "pose" in (ctx.cell.raw.get("tracker") or {}):
+        base_in_tracker = inverse(ctx.cell.tracker_pose)
+    else:  # a tracker a few metres away, looking at the robot from an arbitrary direction
+        R = _random_rotation(rng)
+        base_in_tracker = np.eye(4)
+        base_in_tracker[:3, :3] = R
+        base_in_tracker[:3, 3] = rng.uniform(-1, 1, 3) + np.array([0.0, 0.0, 2.5])
+    return SimTruth(s, theta, base_in_tracker, markers)
+
+
+def save_truth(run: Path, truth: SimTruth) -> None:
+    body = {"settings": truth.settings.as_dict(), "tracker_to_base": truth.tracker_to_base,
+            "theta": truth.theta, "marker_points": truth.marker_points}
+    write_yaml(run / TRUTH, "calib/truth", body, {"model": run / MODEL})
+
+
+def load_truth(run: Path) -> SimTruth:
+    """The simulator's truth for a run (tests and bench only; identify never reads it)."""
+    doc = read_yaml(run / TRUTH, "calib/truth", rerun=f"calib measure {run} --driver sim")
+    return SimTruth(TruthSettings(**doc["settings"]), np.array(doc["theta"]), np.array(doc["tracker_to_base"]),
+                    np.array(doc["marker_points"]))
+
+
+def truth_for_run(ctx: RunContext, s: TruthSettings) -> SimTruth:
+    """The run's truth: created on first use, then the same robot for every later set."""
+    path = ctx.run / TRUTH
+    if path.exists():
+        truth = load_truth(ctx.run)
+        if truth.settings != s:
+            raise CalibError(f"the simulated robot was made with {truth.settings.as_dict()}; give the same "
+                             "--seed and error options, or delete the file to make a new robot", path)
+        return truth
+    truth = make_truth(ctx, s)
+    save_truth(ctx.run, truth)
+    return truth
+

@@ -1,0 +1,152 @@
+"""`calib measure`: visit the planned poses with a driver, one flushed row per pose, resumable."""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from calibcli.artifacts import read_csv, sha256_file
+from calibcli.drivers import PlannedPose, load_driver
+from calibcli.errors import CalibError
+from calibcli.measurements import MeasurementLog, measurement_header
+from calibcli.progress import task
+from calibcli.run import MODEL, SELECTION, RunContext, load_context, measurement_path
+
+log = logging.getLogger(__name__)
+
+RETRY_STATUSES = ("timeout", "tracker_lost", "too_noisy")
+
+
+@dataclass(frozen=True)
+class MeasureResult:
+    path: Path
+    counts: dict[str, int]
+    measured_now: int
+    skipped: int
+    seconds: float
+    driver: str
+
+
+def selection_path(run: Path, set_name: str) -> Path:
+    return run / (SELECTION if set_name == "calibration" else "selection-verification.csv")
+
+
+def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> tuple[list[PlannedPose], dict]:
+    """The poses to visit: the run's selection for this set, else a seeded random draw of `poses`."""
+    sel = selection_path(ctx.run, set_name)
+    joints = list(ctx.model.joint_names)
+    if sel.exists() and poses is None:
+        _, frame = read_csv(sel, "calib/selection", rerun=f"calib select {ctx.run}" +
+                            (" --set verification" if set_name == "verification" else ""))
+        cols = [f"q_{j}" for j in joints]
+        missing = [c for c in cols if c not in frame.columns]
+        if missing:
+            raise CalibError(f"column {missing[0]} is missing; rerun `calib select {ctx.run}`", sel)
+        kinds = frame["kind"] if "kind" in frame.columns else ["measure"] * len(frame)
+        plan = [PlannedPose(str(p), row.astype(float), str(k))
+                for p, row, k in zip(frame["pose"], frame[cols].to_numpy(float), kinds)]
+        return plan, {"source": sel.name, "sha256": sha256_file(sel)}
+    if poses is None:
+        raise CalibError(f"no {sel.name} in the run: run `calib select {ctx.run}` first, or give --poses N "
+                         "for a random draw inside the joint ranges", ctx.run)
+    if poses < 1:
+        raise CalibError(f"--poses must be positive, got {poses}")
+    rng = np.random.default_rng([seed, 1 if set_name == "verification" else 0])
+    Q = rng.uniform(ctx.model.lower, ctx.model.upper, size=(poses, ctx.model.n_joints))
+    prefix = "c" if set_name == "calibration" else "v"
+    plan = [PlannedPose(f"{prefix}{i + 1:03d}", q) for i, q in enumerate(Q)]
+    return plan, {"source": "random", "count": poses, "seed": seed}
+
+
+def _remaining(plan: list[PlannedPose], done: dict[str, str]) -> list[PlannedPose]:
+    """Poses still to visit; an approach pose right before a pending pose is revisited."""
+    finished = {p for p, s in done.items() if s in ("ok", "unreachable", "approach")}
+    out: list[PlannedPose] = []
+    for i, p in enumerate(plan):
+        if p.pose in finished:
+            if p.kind == "approach" and i + 1 < len(plan) and plan[i + 1].pose not in finished:
+                out.append(p)
+            continue
+        out.append(p)
+    return out
+
+
+def run_measure(run: Path, driver: str, set_name: str = "calibration", options: dict[str, Any] | None = None,
+                poses: int | None = None, seed: int = 0, restart: bool = False, retries: int = 1) -> MeasureResult:
+    """Measure a set of poses into RUN/measurements/<set>.csv (resuming an interrupted campaign)."""
+    t0 = time.time()
+    ctx = load_context(run)
+    out = measurement_path(run, set_name)
+    cls = load_driver(driver)
+    options = dict(options or {})
+    options.setdefault("seed", seed)
+    joints, markers = list(ctx.model.joint_names), list(ctx.model.marker_names)
+    if not cls.follows_plan:
+        return _import(ctx, cls, set_name, options, out, t0)
+    plan, plan_info = load_plan(ctx, set_name, poses, seed)
+    inputs = {"model": run / MODEL}
+    if plan_info["source"] != "random":
+        inputs["plan"] = run / plan_info["source"]
+    drv = cls(ctx, set_name, options)
+    header_meta: dict[str, Any] = {"plan": plan_info, "joints": joints, "markers": markers} | drv.meta()
+    try:
+        mlog = MeasurementLog.open(out, joints, markers,
+                                   measurement_header(out, driver, set_name, inputs, header_meta), restart=restart)
+    except BaseException:
+        drv.close()
+        raise
+    todo = _remaining(plan, mlog.done)
+    drv.resume_from(mlog.last_q, mlog.last_dir)
+    skipped = len(plan) - len(todo)
+    measured = 0
+    try:
+        with task(f"measure {set_name} ({driver})", len(plan)) as advance:
+            advance(skipped)
+            for attempt in range(1 + max(0, retries)):
+                failed: list[PlannedPose] = []
+                for reading in drv.readings(todo):
+                    mlog.append(reading)
+                    if reading.kind == "measure":
+                        measured += 1
+                    if reading.status in RETRY_STATUSES:
+                        failed.append(next(p for p in todo if p.pose == reading.pose))
+                    elif attempt == 0 or reading.status == "ok":
+                        advance(1)
+                if not failed:
+                    break
+                todo = failed
+    finally:
+        drv.close()
+    counts = Counter(s for p, s in mlog.done.items() if s != "approach")
+    return MeasureResult(out, dict(counts), measured, skipped, time.time() - t0, driver)
+
+
+def _import(ctx: RunContext, cls, set_name: str, options: dict, out: Path, t0: float) -> MeasureResult:
+    """Importers read a whole file: the measurement file is replaced in one atomic step."""
+    joints, markers = list(ctx.model.joint_names), list(ctx.model.marker_names)
+    drv = cls(ctx, set_name, options)
+    tmp = out.with_name(f".{out.name}.import.tmp")
+    try:
+        source = Path(options["file"]) if options.get("file") else None
+        inputs = {"model": ctx.run / MODEL} | ({"source": source} if source and source.is_file() else {})
+        header = measurement_header(out, cls.name, set_name, inputs,
+                                    {"plan": {"source": "import"}, "joints": joints, "markers": markers} | drv.meta())
+        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True)
+        n = 0
+        for reading in drv.readings([]):
+            mlog.append(reading)
+            n += 1
+        if n == 0:
+            raise CalibError("holds no measurement rows", options.get("file") or out)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+        drv.close()
+    return MeasureResult(out, dict(Counter(mlog.done.values())), n, 0, time.time() - t0, cls.name)
