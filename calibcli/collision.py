@@ -23,6 +23,7 @@ from .kinematics import KinematicModel
 
 log = logging.getLogger(__name__)
 
+URDF_SHAPES = ("box", "cylinder", "sphere", "mesh")
 CHUNK = 4096  # configurations per parallel call (one progress-bar step)
 
 
@@ -118,6 +119,12 @@ def _resolved_urdf(text: str, urdf_path: Path | None) -> tuple[str, int]:
     for link in root.findall("link"):
         for coll in link.findall("collision"):
             count += 1
+            geom = coll.find("geometry")
+            kinds = [g.tag for g in geom] if geom is not None else []
+            if len(kinds) != 1 or kinds[0] not in URDF_SHAPES:
+                raise CalibError(f"a <collision> needs exactly one of {', '.join(URDF_SHAPES)} in its <geometry>, "
+                                 f"found {kinds or 'none'} (URDF has no capsule: use a cylinder or a mesh)",
+                                 urdf_path or "<urdf>", f"link '{link.get('name')}'")
             for mesh in coll.iter("mesh"):
                 fn = mesh.get("filename")
                 if not fn:
@@ -221,6 +228,9 @@ def build_scene(cell: Cell, urdf_path: Path | None, urdf_text: str, model: Kinem
             gm = pin.buildGeomFromUrdfString(pm, text, pin.GeometryType.COLLISION)
         except Exception as exc:  # noqa: BLE001
             raise CalibError(f"cannot load its collision geometry: {exc}", urdf_path or "<urdf>") from None
+        if gm.ngeoms != n_coll:
+            raise CalibError(f"Pinocchio loaded {gm.ngeoms} of its {n_coll} collision elements; check the "
+                             "<collision> elements and mesh files", urdf_path or "<urdf>")
     else:
         gm = pin.GeometryModel()
         warnings.append("the URDF has no <collision> geometry: self-collision and obstacle checks skipped")

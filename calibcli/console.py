@@ -44,13 +44,16 @@ def stage_command(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def print_table(title: str, columns: list[str], rows: list[list[Any]]) -> None:
-    """A rich table on stdout."""
+    """A rich table on stdout, under a title line (not wrapped to the table's width)."""
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
-    table = Table(title=title)
+    console = Console()
+    console.print(f"[bold]{escape(title)}[/bold]")
+    table = Table()
     for c in columns:
         table.add_column(c, justify="right" if c != columns[0] else "left")
     for r in rows:
         table.add_row(*[str(v) for v in r])
-    Console().print(table)
+    console.print(table)

@@ -1,11 +1,29 @@
-"""`calib export-urdf`: not built yet."""
+"""`calib export-urdf RUN`."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Optional
+
 import typer
 
+from ..console import print_table, stage_command
 
-def command() -> None:
-    """Not built yet."""
-    typer.echo("calib export-urdf: not built yet", err=True)
-    raise typer.Exit(2)
+
+@stage_command
+def command(
+    run: Path = typer.Argument(..., help="Run folder with identified.yaml."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Where to write the URDF (default RUN/calibrated.urdf)."),
+) -> None:
+    """Write the calibrated URDF (any URDF consumer loads it) and corrections.yaml."""
+    from stages.export_urdf import run_export
+
+    res = run_export(run, out)
+    rows = []
+    for j in res.doc["joints"]:
+        d = j["delta"]
+        t = 1e3 * (d["tx"] ** 2 + d["ty"] ** 2 + d["tz"] ** 2) ** 0.5
+        r = 1e3 * (d["rx"] ** 2 + d["ry"] ** 2 + d["rz"] ** 2) ** 0.5
+        off = f"{1e3 * j['offset']:.3f}" if "offset" in j else ""
+        rows.append([j["joint"], f"{t:.3f}", f"{r:.3f}", off])
+    print_table(f"{res.urdf}  (+ {res.corrections})", ["joint", "|dt| (mm)", "|dr| (mrad)", "offset (mrad or mm)"], rows)

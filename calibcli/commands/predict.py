@@ -1,11 +1,23 @@
-"""`calib predict`: not built yet."""
+"""`calib predict RUN --file JOINTS.csv [--out F]`."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Optional
+
 import typer
 
+from ..console import stage_command
 
-def command() -> None:
-    """Not built yet."""
-    typer.echo("calib predict: not built yet", err=True)
-    raise typer.Exit(2)
+
+@stage_command
+def command(
+    run: Path = typer.Argument(..., help="Run folder with identified.yaml."),
+    file: Path = typer.Option(..., "--file", "-f", help="CSV with q_<joint> columns, rows in visiting order."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output CSV (default RUN/predictions.csv)."),
+) -> None:
+    """Predict marker positions and tool poses (tracker frame) with the full identified model."""
+    from stages.predict import run_predict
+
+    res = run_predict(run, file, out)
+    typer.echo(f"{res.path}: {res.rows} rows")

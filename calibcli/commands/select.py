@@ -1,11 +1,49 @@
-"""`calib select`: not built yet."""
+"""`calib select RUN`: the poses to measure, chosen for observability and ordered for travel."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Optional
+
 import typer
 
+from ..console import print_table, stage_command
 
-def command() -> None:
-    """Not built yet."""
-    typer.echo("calib select: not built yet", err=True)
-    raise typer.Exit(2)
+
+@stage_command
+def command(
+    run: Path = typer.Argument(..., help="Run folder (with samples.csv from `calib sample`)."),
+    count: Optional[int] = typer.Option(None, "--count", "-n", help="Poses to choose (default: twice the "
+                                        "identifiable parameters; verification: as many as parameters)."),
+    method: str = typer.Option("greedy", help="greedy (DETMAX exchange), anneal, genetic or random."),
+    criterion: str = typer.Option("O1", help="Observability index: O1 (log det, recommended), O2, O3, O4, O5."),
+    iterations: int = typer.Option(150, help="Iteration cap of the search method."),
+    seed: int = typer.Option(0, help="Seed of the search and the random comparison draw."),
+    set_name: str = typer.Option("calibration", "--set", help="calibration, or verification (random poses "
+                                 "not in the calibration set, or --poses FILE)."),
+    poses: Optional[Path] = typer.Option(None, "--poses", help="Verification poses from a CSV with q_<joint> columns."),
+    candidates: int = typer.Option(20000, help="Most samples to choose among (a seeded random subset beyond)."),
+    approach: bool = typer.Option(False, "--approach/--no-approach", help="Insert an approach pose before each "
+                                  "pose so every joint arrives from the same side (backlash)."),
+    approach_step: float = typer.Option(0.05, help="Approach distance per joint [rad or m]."),
+    approach_direction: str = typer.Option("+", help="Side every joint arrives from: + or -."),
+    travel_metric: str = typer.Option("l1", "--travel-metric", help="l1 (total joint motion) or max (largest joint move)."),
+) -> None:
+    """Choose the poses to measure, order them to cut travel, write selection.csv."""
+    from stages.select import run_select
+
+    res = run_select(run, count=count, method_name=method, criterion_name=criterion, iterations=iterations,
+                     seed=seed, set_name=set_name, poses_file=poses, candidates=candidates, approach=approach,
+                     approach_step=approach_step, approach_direction=approach_direction, metric=travel_metric)
+    fmt = (lambda v: "-" if v is None else f"{v:.4g}")
+    rows = [["poses", res.count], ["identifiable parameters", res.n_identifiable], ["method", res.method],
+            [f"{res.criterion} ({'log' if res.criterion == 'O1' else 'value'})", fmt(res.value)]]
+    if res.random_value is not None:
+        rows.append([f"{res.criterion} of a random draw", fmt(res.random_value)])
+    if res.set_name == "calibration":
+        rows += [["candidates", res.candidates], ["iterations", res.iterations]]
+    saved = 100 * (1 - res.travel_after / res.travel_before) if res.travel_before > 0 else 0.0
+    rows += [["travel unordered", f"{res.travel_before:.2f}"], ["travel ordered", f"{res.travel_after:.2f}"],
+             ["travel saved", f"{saved:.0f} %"], ["approach poses", res.approach_rows],
+             ["seconds", f"{res.seconds:.2f}"]]
+    print_table(f"{res.path}", ["selection", "value"], rows)

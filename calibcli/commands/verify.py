@@ -1,11 +1,29 @@
-"""`calib verify`: not built yet."""
+"""`calib verify RUN`."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
+from ..console import print_table, stage_command
 
-def command() -> None:
-    """Not built yet."""
-    typer.echo("calib verify: not built yet", err=True)
-    raise typer.Exit(2)
+
+@stage_command
+def command(
+    run: Path = typer.Argument(..., help="Run folder with identified.yaml and measurements/verification.csv."),
+    plot: bool = typer.Option(True, help="Write report/verification.png."),
+    reregister: bool = typer.Option(False, help="Re-register the tracker -> base transform on the verification "
+                                    "set (when the tracker moved since calibration)."),
+) -> None:
+    """Errors of the nominal and the calibrated model on separate verification poses."""
+    from stages.verify import run_verify
+
+    res = run_verify(run, plot=plot, reregister=reregister)
+    d = res.doc
+    rows = [[k, f"{1e3 * d['nominal'][k]:.4f}", f"{1e3 * d['calibrated'][k]:.4f}"] for k in ("mean", "rms", "median", "max")]
+    print_table(f"{res.path}: {d['poses']} poses, {d['readings']} marker readings (errors in mm)",
+                ["error", "nominal", "calibrated"], rows)
+    typer.echo(f"improvement: {d['improvement_percent']:.1f} % (mean error, as in the source paper's Table I)")
+    if res.plot:
+        typer.echo(f"plot: {res.plot}")

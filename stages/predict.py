@@ -1,0 +1,76 @@
+"""`calib predict`: where the calibrated robot really puts its markers and tool, per joint row."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from calibcli.artifacts import write_csv
+from calibcli.calibrated import load_calibrated
+from calibcli.drivers.csvfile import check_joint_values
+from calibcli.errors import CalibError
+from calibcli.measurements import approach_directions
+from calibcli.run import IDENTIFIED, MODEL, load_context
+
+
+@dataclass(frozen=True)
+class PredictResult:
+    path: Path
+    rows: int
+
+
+def _quaternion(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) of a rotation matrix, w >= 0."""
+    import scipy.spatial.transform as st
+
+    x, y, z, w = st.Rotation.from_matrix(R).as_quat()
+    q = np.array([w, x, y, z])
+    return q if w >= 0 else -q
+
+
+def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> PredictResult:
+    """Predict marker positions and tool poses (tracker frame) for each row of a joint CSV."""
+    import pandas as pd
+
+    ctx = load_context(run)
+    robot = load_calibrated(ctx)
+    if not joints_file.is_file():
+        raise CalibError("joint file not found", joints_file)
+    frame = pd.read_csv(joints_file, comment="#")
+    names = list(ctx.model.joint_names)
+    cols = []
+    for j in names:
+        col = next((c for c in (f"q_{j}", j) if c in frame.columns), None)
+        if col is None:
+            raise CalibError(f"no column q_{j} (or {j}); one column per joint, radians or metres", joints_file)
+        cols.append(col)
+    Q = frame[cols].apply(pd.to_numeric, errors="coerce").to_numpy(float)
+    if not np.all(np.isfinite(Q)):
+        i, k = np.argwhere(~np.isfinite(Q))[0]
+        raise CalibError(f"'{frame[cols[k]].iloc[i]}' is not a number", joints_file, f"row {i + 2}, column {cols[k]}")
+    rows = [str(i + 2) for i in range(len(Q))]
+    check_joint_values(Q, ctx, joints_file, rows, cols)
+    D = np.zeros_like(Q)
+    prev, prev_d = None, None
+    for i, q in enumerate(Q):  # rows in visiting order give the approach side of every joint
+        D[i] = approach_directions(prev, prev_d, q)
+        prev, prev_d = q, D[i]
+    P = robot.markers(Q, D)
+    T = robot.tool_frames(Q, D)
+    out_frame = pd.DataFrame({"pose": frame["pose"].astype(str) if "pose" in frame.columns else
+                              [f"p{i + 1:04d}" for i in range(len(Q))]})
+    for j, m in enumerate(ctx.model.marker_names):
+        for c, axis in enumerate("xyz"):
+            out_frame[f"{m}_{axis}"] = P[:, j, c]
+    for c, axis in enumerate("xyz"):
+        out_frame[f"tool_{axis}"] = T[:, c, 3]
+    quats = np.array([_quaternion(t[:3, :3]) for t in T]) if len(T) else np.zeros((0, 4))
+    for c, name in enumerate(("qw", "qx", "qy", "qz")):
+        out_frame[f"tool_{name}"] = quats[:, c]
+    path = out or run / "predictions.csv"
+    write_csv(path, "calib/predictions", out_frame,
+              {"model": run / MODEL, "identified": run / IDENTIFIED, "joints": joints_file},
+              {"frame": "tracker", "tool_link": ctx.cell.tool_link})
+    return PredictResult(path, len(Q))

@@ -1,0 +1,303 @@
+"""`calib select`: choose the poses to measure from RUN/samples.csv -> RUN/selection.csv.
+
+Calibration set: `count` poses (default twice the identifiable parameters) maximising an
+observability index (default O1) with a search method (default greedy exchange), then ordered to
+shorten the robot's travel, optionally with an approach pose before each one against backlash.
+Verification set (`--set verification` -> selection-verification.csv): random samples not in the
+calibration set, or the user's poses from a file.
+
+Candidates: every kept sample, or a seeded random subset of `candidates` of them when there are
+more (a 7-axis 5^7 grid); the subset size is recorded in the header.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from calibcli import progress
+from calibcli.artifacts import read_csv, write_csv
+from calibcli.errors import CalibError
+from calibcli.observability import O1, criterion, jacobian_blocks, make_design
+from calibcli.run import MODEL, SAMPLES, SELECTION, RunContext, load_context
+from calibcli.search import method, random_baseline
+from calibcli.travel import METRICS, approach_poses, order_poses, travel
+
+log = logging.getLogger(__name__)
+
+DEFAULT_ITERATIONS = 150
+DEFAULT_CANDIDATES = 20000
+VERIFICATION = "selection-verification.csv"
+
+
+@dataclass
+class SelectResult:
+    path: Path
+    set_name: str
+    count: int
+    method: str
+    criterion: str
+    value: float | None
+    random_value: float | None
+    n_identifiable: int
+    travel_before: float
+    travel_after: float
+    approach_rows: int
+    iterations: int
+    candidates: int
+    seconds: float
+
+
+def selection_path(run: Path, set_name: str) -> Path:
+    if set_name == "calibration":
+        return run / SELECTION
+    if set_name == "verification":
+        return run / VERIFICATION
+    raise CalibError(f"unknown set '{set_name}'; use calibration or verification", None, "--set")
+
+
+def load_samples(run: Path, ctx: RunContext) -> tuple[dict, list[str], np.ndarray]:
+    """samples.csv -> (header, ids, Q (N, n)), refusing a stale or mismatched file."""
+    header, frame = read_csv(run / SAMPLES, "calib/samples", rerun=f"calib sample {run}")
+    cols = [f"q_{j}" for j in ctx.model.joint_names]
+    missing = [c for c in ["sample"] + cols if c not in frame.columns]
+    if missing:
+        raise CalibError(f"lacks column(s) {', '.join(missing)}; rerun `calib sample {run}`", run / SAMPLES)
+    return header, [str(s) for s in frame["sample"]], frame[cols].to_numpy(dtype=float)
+
+
+def read_poses_file(path: Path, ctx: RunContext) -> np.ndarray:
+    """User poses: a CSV with q_<joint> (or <joint>) columns, one pose per row, radians/metres."""
+    import pandas as pd
+
+    path = Path(path)
+    if not path.is_file():
+        raise CalibError("poses file not found", path)
+    try:
+        frame = pd.read_csv(path, comment="#")
+    except Exception as exc:  # noqa: BLE001 - pandas' parser errors vary
+        raise CalibError(f"not a readable CSV ({exc})", path) from None
+    Q = []
+    for j in ctx.model.joint_names:
+        col = f"q_{j}" if f"q_{j}" in frame.columns else j if j in frame.columns else None
+        if col is None:
+            raise CalibError(f"no column q_{j}; give one column per calibrated joint "
+                             f"({', '.join('q_' + n for n in ctx.model.joint_names)})", path)
+        Q.append(pd.to_numeric(frame[col], errors="coerce").to_numpy(dtype=float))
+    Q = np.stack(Q, axis=1)
+    if len(Q) == 0:
+        raise CalibError("has no poses", path)
+    bad = np.flatnonzero(~np.isfinite(Q).all(axis=1))
+    if len(bad):
+        raise CalibError("a joint value is missing or not a number", path, f"row {bad[0] + 1}")
+    out = (Q < ctx.model.lower - 1e-9) | (Q > ctx.model.upper + 1e-9)
+    if out.any():
+        r, k = np.argwhere(out)[0]
+        raise CalibError(f"joint {ctx.model.joint_names[k]} = {Q[r, k]} is outside its range "
+                         f"[{ctx.model.lower[k]}, {ctx.model.upper[k]}]", path, f"row {r + 1}")
+    return Q
+
+
+def _scene(ctx: RunContext, margin: float):
+    from calibcli.collision import build_scene
+
+    return build_scene(ctx.cell, ctx.cell.urdf_path or Path(ctx.doc["robot"]["urdf"]), ctx.urdf.text,
+                       ctx.model, margin)
+
+
+def _free(scene, Q: np.ndarray) -> np.ndarray:
+    """(N,) True where Q is free of self and environment collisions."""
+    from calibcli.collision import colliding, default_threads
+
+    Qp = scene.to_pin(Q)
+    return ~colliding(scene, scene.self_pairs + scene.env_pairs, Qp, default_threads())
+
+
+def run_select(run: Path, count: int | None = None, method_name: str = "greedy", criterion_name: str = "O1",
+               iterations: int = DEFAULT_ITERATIONS, seed: int = 0, set_name: str = "calibration",
+               poses_file: Path | None = None, candidates: int = DEFAULT_CANDIDATES, approach: bool = False,
+               approach_step: float = 0.05, approach_direction: str = "+", metric: str = "l1") -> SelectResult:
+    """Choose, order and write the calibration (or verification) poses of RUN."""
+    import pandas as pd
+
+    from stages.model import placeholder_markers
+
+    t0 = time.perf_counter()
+    run = Path(run)
+    out_path = selection_path(run, set_name)
+    if iterations < 1:
+        raise CalibError(f"--iterations must be at least 1, got {iterations}", None, "--iterations")
+    if metric not in METRICS:
+        raise CalibError(f"unknown travel metric '{metric}'; use {' or '.join(METRICS)}", None, "--travel-metric")
+    if approach_direction not in ("+", "-"):
+        raise CalibError(f"--approach-direction is + or -, got '{approach_direction}'", None,
+                         "--approach-direction")
+    if approach and not approach_step > 0:
+        raise CalibError(f"--approach-step must be positive, got {approach_step}", None, "--approach-step")
+    ctx = load_context(run)
+    header, ids, Q = load_samples(run, ctx)
+    n_ident = len(ctx.identifiable)
+    crit = criterion(criterion_name)
+    meth = method(method_name) if set_name == "calibration" else None
+    if count is not None and count < 1:
+        raise CalibError(f"--count must be positive, got {count}", None, "--count")
+    inputs = {"model": run / MODEL, "samples": run / SAMPLES}
+    theta = ctx.model.zero_theta(placeholder_markers(ctx.cell))
+    rng = np.random.default_rng(seed)
+    result = None
+    meta_extra: dict = {}
+
+    if set_name == "calibration":
+        if poses_file is not None:
+            raise CalibError("--poses is for --set verification; the calibration set is chosen from the samples",
+                             None, "--poses")
+        count = 2 * n_ident if count is None else count
+        if count > len(Q):
+            raise CalibError(f"only {len(Q)} samples for the requested {count} poses; sample more "
+                             "(raise sampling.per_joint or --random) or lower --count", run / SAMPLES)
+        pool = np.arange(len(Q))
+        if len(Q) > candidates:
+            pool = np.sort(np.random.default_rng([seed, 104729]).choice(len(Q), size=candidates, replace=False))
+            log.info("selecting among a random subset of %d of the %d samples", candidates, len(Q))
+        if count > len(pool):
+            raise CalibError(f"--count {count} exceeds --candidates {len(pool)}", None, "--candidates")
+        with progress.task("Jacobians", len(pool)) as advance:
+            design = make_design(jacobian_blocks(ctx.model, theta, Q[pool], ctx.identifiable, advance))
+        t_search = time.perf_counter()
+        result = meth.select(design, count, crit, rng, iterations)
+        chosen = pool[result.indices]
+        value = design.value(result.indices, crit)
+        baseline = random_baseline(design, count, crit, seed)
+        meta_extra["search_s"] = round(time.perf_counter() - t_search, 4)
+        source_ids = [ids[i] for i in chosen]
+        Qsel = Q[chosen]
+        meta_extra["candidates"] = {"available": len(Q), "used": len(pool)}
+        if isinstance(crit, O1):
+            meta_extra["log_det"] = float(2 * value + 2 * np.sum(np.log(design.scale)))
+        meta_extra["evaluations"] = result.evaluations
+    else:
+        calib_header, calib_frame = read_csv(run / SELECTION, "calib/selection",
+                                             rerun=f"calib select {run}")
+        inputs["calibration_selection"] = run / SELECTION
+        taken = set(str(s) for s in calib_frame["sample"].fillna("")) - {""}
+        if poses_file is not None:
+            Qsel = read_poses_file(poses_file, ctx)
+            if count is not None and count != len(Qsel):
+                raise CalibError(f"--count {count} but the file has {len(Qsel)} poses; leave --count out",
+                                 poses_file, None)
+            free = _free(_scene(ctx, float(header.get("margin", 0.0) or 0.0)), Qsel)
+            if not free.all():
+                raise CalibError("the robot collides (itself or an obstacle) in this pose; remove or change it",
+                                 poses_file, f"row {int(np.flatnonzero(~free)[0]) + 1}")
+            source_ids = [""] * len(Qsel)
+            inputs["poses"] = Path(poses_file)
+            meta_extra["source"] = "file"
+        else:
+            free_idx = np.array([i for i, s in enumerate(ids) if s not in taken], dtype=int)
+            count = n_ident if count is None else count
+            if count > len(free_idx):
+                raise CalibError(f"only {len(free_idx)} samples are not in the calibration set, fewer than the "
+                                 f"requested {count} verification poses; sample more or lower --count", run / SAMPLES)
+            chosen = np.sort(rng.choice(free_idx, size=count, replace=False))
+            source_ids = [ids[i] for i in chosen]
+            Qsel = Q[chosen]
+            meta_extra["source"] = "random samples not in the calibration set"
+        count = len(Qsel)
+        J = jacobian_blocks(ctx.model, theta, Qsel, ctx.identifiable)
+        A = J.reshape(-1, J.shape[-1])
+        value = crit.value_info(A.T @ A) if len(A) >= A.shape[1] else None
+        baseline = None
+
+    # measuring order, then approach poses
+    before = travel(Qsel, metric)
+    order = order_poses(Qsel, metric)
+    Qsel, source_ids = Qsel[order], [source_ids[i] for i in order]
+    after = travel(Qsel, metric)
+    prefix = "c" if set_name == "calibration" else "v"
+    width = max(3, len(str(len(Qsel))))
+    rows_q, rows_kind, rows_pose, rows_sample = [], [], [], []
+    approach_meta: dict = {"enabled": bool(approach)}
+    if approach:
+        direction = np.full(ctx.model.n_joints, -1.0 if approach_direction == "-" else 1.0)
+        A, clamped = _approaches(ctx, header, Qsel, approach_step, direction)
+        skipped = 0
+        for i, (q, a) in enumerate(zip(Qsel, A)):
+            if a is not None:
+                rows_q.append(a)
+                rows_kind.append("approach")
+                rows_pose.append(f"{prefix}{i + 1:0{width}d}a")
+                rows_sample.append("")
+            else:
+                skipped += 1
+            rows_q.append(q)
+            rows_kind.append("measure")
+            rows_pose.append(f"{prefix}{i + 1:0{width}d}")
+            rows_sample.append(source_ids[i])
+        approach_meta.update({
+            "step": approach_step, "direction": {j: int(d) for j, d in zip(ctx.model.joint_names, direction)},
+            "joints_at_limit": int(clamped.sum()), "poses_without_approach": skipped,
+            "note": "each approach row precedes its measure row; joints within step of their limit are "
+                    "clamped there and do not arrive from the chosen side"})
+    else:
+        for i, q in enumerate(Qsel):
+            rows_q.append(q)
+            rows_kind.append("measure")
+            rows_pose.append(f"{prefix}{i + 1:0{width}d}")
+            rows_sample.append(source_ids[i])
+    rows_q = np.array(rows_q)
+    with_approach = travel(rows_q, metric)
+
+    frame = pd.DataFrame({"pose": rows_pose, "kind": rows_kind, "sample": rows_sample})
+    for k, name in enumerate(ctx.model.joint_names):
+        frame[f"q_{name}"] = rows_q[:, k]
+    meta = {
+        "set": set_name,
+        "method": meth.name if meth else ("file" if poses_file is not None else "random"),
+        "method_description": meth.description if meth else meta_extra.get("source"),
+        "criterion": crit.name, "criterion_description": crit.description,
+        "index": {"value": value, "random": baseline,
+                  "gain": (value - baseline["value"]) if baseline and value is not None else None},
+        "count": int(len(Qsel)), "identifiable_parameters": n_ident,
+        "seed": seed,
+        "iterations": {"cap": iterations, "done": result.iterations} if result else None,
+        "travel": {"metric": metric, "unordered": before, "ordered": after,
+                   "saved": (1 - after / before) if before > 0 else 0.0, "with_approach": with_approach},
+        "approach": approach_meta,
+    }
+    if "log_det" in meta_extra:
+        meta["index"]["log_det"] = meta_extra.pop("log_det")
+    if result is not None:
+        meta["index"]["scaling"] = "columns scaled by their RMS over the candidates"
+    meta.update({k: v for k, v in meta_extra.items() if k not in ("source", "search_s")})
+    meta["timing"] = {"total_s": round(time.perf_counter() - t0, 4)}
+    if "search_s" in meta_extra:
+        meta["timing"]["search_s"] = meta_extra["search_s"]
+    path = write_csv(out_path, "calib/selection", frame, inputs=inputs, meta=meta)
+    return SelectResult(path, set_name, int(len(Qsel)), meta["method"], crit.name, value,
+                        baseline["value"] if baseline else None, n_ident, before, after,
+                        int(sum(k == "approach" for k in rows_kind)), result.iterations if result else 0,
+                        meta_extra.get("candidates", {}).get("used", 0), time.perf_counter() - t0)
+
+
+def _approaches(ctx: RunContext, header: dict, Q: np.ndarray, step: float, direction: np.ndarray):
+    """Collision-free approach poses (None where even a quarter step collides) and the clamped joints."""
+    scene = _scene(ctx, float(header.get("margin", 0.0) or 0.0))
+    out: list[np.ndarray | None] = [None] * len(Q)
+    todo = np.arange(len(Q))
+    clamped_all = np.zeros(Q.shape, dtype=bool)
+    for k, s in enumerate((step, step / 2, step / 4)):
+        A, clamped = approach_poses(Q[todo], ctx.model.lower, ctx.model.upper, s, direction)
+        if k == 0:
+            clamped_all = clamped
+        free = _free(scene, A) if scene.has_robot_geometry else np.ones(len(A), dtype=bool)
+        for i, a, ok in zip(todo, A, free):
+            if ok:
+                out[i] = a
+        todo = todo[~free]
+        if not len(todo):
+            break
+    return out, clamped_all

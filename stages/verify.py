@@ -1,0 +1,100 @@
+"""`calib verify`: errors before/after on the verification poses, improvement rate, plot."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from calibcli.artifacts import write_yaml
+from calibcli.errors import CalibError
+from calibcli.calibrated import load_calibrated
+from calibcli.measurements import load_measurements
+from calibcli.registration import register
+from calibcli.run import IDENTIFIED, MODEL, REPORT, VERIFICATION, load_context, measurement_path
+from calibcli.se3 import inverse
+
+
+@dataclass(frozen=True)
+class VerifyResult:
+    path: Path
+    doc: dict
+    plot: Path | None
+
+
+def _stats(e: np.ndarray) -> dict[str, float]:
+    v = e[np.isfinite(e)]
+    return {"mean": float(v.mean()), "rms": float(np.sqrt(np.mean(v**2))), "max": float(v.max()),
+            "median": float(np.median(v))}
+
+
+def plot_errors(path: Path, poses: list[str], nominal: np.ndarray, calibrated: np.ndarray) -> Path:
+    """Mean marker error per verification pose, nominal vs calibrated, log scale (the paper's Fig. 6)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = np.arange(1, len(poses) + 1)
+    fig, ax = plt.subplots(figsize=(9, 4), dpi=120)
+    ax.semilogy(x, 1e3 * np.nanmean(nominal, axis=1), "o-", ms=3, lw=1, label="nominal model (base registered)")
+    ax.semilogy(x, 1e3 * np.nanmean(calibrated, axis=1), "s-", ms=3, lw=1, label="calibrated model")
+    ax.set_xlabel("verification pose")
+    ax.set_ylabel("mean marker position error [mm]")
+    ax.set_title("Position error per verification pose")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp.png")
+    fig.savefig(tmp)
+    plt.close(fig)
+    tmp.replace(path)
+    return path
+
+
+def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> VerifyResult:
+    """Compare nominal and calibrated predictions with the verification measurements."""
+    ctx = load_context(run)
+    cal = load_calibrated(ctx)
+    vpath = measurement_path(run, "verification")
+    data = load_measurements(vpath, list(ctx.model.joint_names), list(ctx.model.marker_names),
+                             rerun=f"calib measure {run} --set verification")
+    if len(data.poses) == 0:
+        raise CalibError("holds no usable pose", vpath)
+    Q, P = data.Q, data.P
+    seen = np.isfinite(P[..., 0])
+    # nominal robot, its base registered on these very measurements (the best a nominal model can do)
+    nominal_pts = ctx.nominal_markers()
+    known = np.isfinite(nominal_pts[:, 0])
+    identified_pts = cal.model.marker_points(cal.theta)
+    start = np.where(known[:, None], nominal_pts, identified_pts)
+    theta0 = ctx.model.zero_theta(start)
+    T_nom, _ = register(ctx.model.tool_frames(theta0, Q), P, start, np.ones(len(start), bool))
+    pred_nom = ctx.model.with_base(T_nom).markers(theta0, Q)
+    robot = cal
+    if reregister:  # the tracker moved since calibration: re-register only the base
+        in_base = inverse(cal.model.placements[0].origin) @ cal.tool_frames(Q, data.direction)
+        T_cal, _ = register(in_base, P, identified_pts, np.ones(len(start), bool))
+        robot = replace(cal, model=cal.model.with_base(T_cal))
+    pred_cal = robot.markers(Q, data.direction)
+    e_nom = np.where(seen, np.linalg.norm(P - pred_nom, axis=2), np.nan)
+    e_cal = np.where(seen, np.linalg.norm(P - pred_cal, axis=2), np.nan)
+    s_nom, s_cal = _stats(e_nom), _stats(e_cal)
+    improvement = 100.0 * (1.0 - s_cal["mean"] / s_nom["mean"])
+    per_marker = {m: {"nominal": _stats(e_nom[:, j]), "calibrated": _stats(e_cal[:, j])}
+                  for j, m in enumerate(ctx.model.marker_names) if seen[:, j].any()}
+    per_pose = [{"pose": p, "nominal": [None if not np.isfinite(v) else float(v) for v in e_nom[i]],
+                 "calibrated": [None if not np.isfinite(v) else float(v) for v in e_cal[i]]}
+                for i, p in enumerate(data.poses)]
+    doc = {"poses": len(data.poses), "readings": int(seen.sum()), "markers": list(ctx.model.marker_names),
+           "model": "identified.yaml (" + ("base re-registered" if reregister else "identified base") + ")",
+           "nominal": s_nom, "calibrated": s_cal, "improvement_percent": improvement,
+           "per_marker": per_marker, "per_pose": per_pose}
+    png = plot_errors(run / REPORT / "verification.png", data.poses, e_nom, e_cal) if plot else None
+    if png is not None:
+        doc["plot"] = str(png.relative_to(run))
+    path = write_yaml(run / VERIFICATION, "calib/verification", doc,
+                      {"model": run / MODEL, "identified": run / IDENTIFIED, "measurements": vpath})
+    return VerifyResult(path, doc, png)
