@@ -191,6 +191,9 @@ def build_model(urdf: Urdf, base_link: str, tool_link: str, markers: list[str],
             lo, hi = ranges.get(j.name, (None, None))
             lower.append(j.lower if lo is None else lo)
             upper.append(j.upper if hi is None else hi)
+            if lower[-1] > upper[-1]:
+                raise CalibError(f"range lower {lower[-1]} > upper {upper[-1]} (URDF limit, or the "
+                                 "override in the cell's joints)", urdf.path, f"joint '{j.name}'")
             types.append(motion)
         else:
             motion, ax, idx = None, None, None

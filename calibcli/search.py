@@ -108,6 +108,48 @@ class LogDetState:
     def remove(self, x: int) -> None:
         self._update(x, -1.0)
 
+    def gains_of(self, idx: np.ndarray) -> np.ndarray:
+        """Exact log det gain of adding each of idx, from A^-1 alone (no G needed)."""
+        Jb = self.d.blocks[idx]
+        k = Jb.shape[1]
+        H = (Jb.reshape(-1, self.d.p) @ self.Ainv).reshape(len(idx), k, self.d.p)
+        return _logdet_chol(np.eye(k) + np.matmul(H, np.swapaxes(Jb, 1, 2)))
+
+    def exchange(self) -> bool:
+        """Add the best candidate, remove the member whose loss is least; False if that is the new one.
+
+        Losses after the add are computed for the members only; all candidates' G then gets one
+        rank-2k update for the net change (+x, -y).
+        """
+        k = self.G.shape[1]
+        x = int(np.argmax(self.add_gains()))
+        Jx = self.d.blocks[x]
+        V = self.Ainv @ Jx.T
+        C = np.eye(k) + Jx @ V
+        Cinv = np.linalg.inv(C)
+        S = np.append(np.flatnonzero(self.member), x)
+        US = (self.d.blocks[S].reshape(-1, self.d.p) @ V).reshape(len(S), k, k)
+        GS = self.G[S] - np.matmul(np.matmul(US, Cinv), np.swapaxes(US, 1, 2))
+        loss = _logdet_chol(np.eye(k) - GS)
+        y = int(S[int(np.argmax(loss))])
+        s1, ld1 = np.linalg.slogdet(C)
+        if y == x or ld1 + loss.max() <= 1e-10:
+            return False
+        B = np.vstack([Jx, self.d.blocks[y]])  # (2k, P); A' = A + B^T diag(I, -I) B
+        sgn = np.concatenate([np.ones(k), -np.ones(k)])
+        W = self.Ainv @ B.T  # (P, 2k)
+        M = np.diag(sgn) + B @ W  # S^-1 + B A^-1 B^T (S^-1 = S)
+        self.logdet += float(ld1 + loss.max())
+        Minv = np.linalg.inv(M)
+        self.Ainv = self.Ainv - W @ Minv @ W.T
+        U = (self.d.blocks.reshape(-1, self.d.p) @ W).reshape(self.d.n, k, 2 * k)
+        self.G -= np.matmul(np.matmul(U, Minv), np.swapaxes(U, 1, 2))
+        self.member[x], self.member[y] = True, False
+        self.updates += 2
+        if self.updates >= self.REFRESH:
+            self.refresh()
+        return True
+
     def snapshot(self) -> tuple:
         return self.member.copy(), self.Ainv.copy(), self.G.copy(), self.logdet, self.updates
 
@@ -116,15 +158,36 @@ class LogDetState:
         self.member, self.Ainv, self.G, self.logdet, self.updates = m.copy(), Ai.copy(), G.copy(), ld, u
 
 
-def greedy_logdet(design: Design, count: int) -> LogDetState:
+def greedy_logdet(design: Design, count: int, batch: int = 64) -> LogDetState:
     """Sequential D-optimal build: add the candidate with the largest log det gain, `count` times.
 
-    Starts from a tiny ridge (so the first poses have a gain), then drops it once the set is full.
+    Lazy (exact): log det is submodular, so a candidate's last computed gain bounds its gain now;
+    only the best bounds are recomputed until the best fresh gain beats every other bound.
+    Starts from a tiny ridge (so the first poses have a gain), dropped once the set is full.
     """
-    ridge = 1e-6 * float(np.mean(np.sum(design.blocks ** 2, axis=1)))
-    st = LogDetState(design, np.array([], dtype=int), ridge=ridge)
+    ridge = 1e-6 * float(np.mean(np.sum(design.blocks ** 2, axis=(1, 2)))) / design.p
+    st = LogDetState.__new__(LogDetState)
+    st.d, st.ridge = design, ridge
+    st.member = np.zeros(design.n, dtype=bool)
+    st.Ainv = np.eye(design.p) / ridge
+    bound = st.gains_of(np.arange(design.n))
     for _ in range(count):
-        st.add(int(np.argmax(st.add_gains())))
+        while True:
+            top = np.argpartition(-bound, min(batch, design.n - 1))[:batch]
+            top = top[~st.member[top]]
+            fresh = st.gains_of(top)
+            bound[top] = fresh
+            best = int(top[int(np.argmax(fresh))])
+            rest = bound.copy()
+            rest[top] = -np.inf
+            rest[st.member] = -np.inf
+            if fresh.max() >= rest.max() - 1e-12:
+                break
+        Jx = design.blocks[best]
+        V = st.Ainv @ Jx.T
+        st.Ainv = st.Ainv - V @ np.linalg.solve(np.eye(len(Jx)) + Jx @ V, V.T)
+        st.member[best] = True
+        bound[best] = -np.inf
     st.ridge = 0.0
     st.refresh()
     return st
@@ -166,10 +229,19 @@ class GreedyExchange(SearchMethod):
         return self._generic(design, np.flatnonzero(st.member), crit, rng, iterations)
 
     def _logdet(self, st: LogDetState, iterations: int) -> SearchResult:
-        hist, it, evals = [], 0, st.d.n * len(np.flatnonzero(st.member))
+        count = int(st.member.sum())
+        hist, it, evals = [], 0, st.d.n * count
         size = 1
         while it < iterations:
             it += 1
+            evals += st.d.n + count
+            if size == 1:
+                if st.exchange():
+                    hist.append(0.5 * st.logdet)
+                    continue
+                size = 2
+                hist.append(0.5 * st.logdet)
+                continue
             snap = st.snapshot()
             before = st.logdet
             for _ in range(size):
@@ -177,7 +249,6 @@ class GreedyExchange(SearchMethod):
             for _ in range(size):
                 idx, loss = st.remove_losses()
                 st.remove(int(idx[np.argmax(loss)]))
-            evals += size * (st.d.n + len(idx))
             if st.logdet <= before + 1e-10:
                 st.restore(snap)
                 if size == 2:

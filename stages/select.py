@@ -183,7 +183,7 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
         calib_header, calib_frame = read_csv(run / SELECTION, "calib/selection",
                                              rerun=f"calib select {run}")
         inputs["calibration_selection"] = run / SELECTION
-        taken = set(str(s) for s in calib_frame["sample"].fillna("")) - {""}
+        taken = {str(s) for s in calib_frame["sample"].dropna()} - {""}
         if poses_file is not None:
             Qsel = read_poses_file(poses_file, ctx)
             if count is not None and count != len(Qsel):
@@ -259,8 +259,7 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
         "method": meth.name if meth else ("file" if poses_file is not None else "random"),
         "method_description": meth.description if meth else meta_extra.get("source"),
         "criterion": crit.name, "criterion_description": crit.description,
-        "index": {"value": value, "random": baseline,
-                  "gain": (value - baseline["value"]) if baseline and value is not None else None},
+        "index": {"value": value, "random": baseline, **_gain(crit, value, baseline)},
         "count": int(len(Qsel)), "identifiable_parameters": n_ident,
         "seed": seed,
         "iterations": {"cap": iterations, "done": result.iterations} if result else None,
@@ -281,6 +280,15 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
                         baseline["value"] if baseline else None, n_ident, before, after,
                         int(sum(k == "approach" for k in rows_kind)), result.iterations if result else 0,
                         meta_extra.get("candidates", {}).get("used", 0), time.perf_counter() - t0)
+
+
+def _gain(crit, value: float | None, baseline: dict | None) -> dict:
+    """O1: gain = log O1 - log O1 of the random draw (log of the ratio); others: ratio to the random draw."""
+    if baseline is None or value is None:
+        return {}
+    if isinstance(crit, O1):
+        return {"gain": value - baseline["value"], "gain_note": "log(O1 / O1 of random draw)"}
+    return {"ratio": value / baseline["value"] if baseline["value"] else None}
 
 
 def _approaches(ctx: RunContext, header: dict, Q: np.ndarray, step: float, direction: np.ndarray):

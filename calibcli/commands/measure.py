@@ -35,7 +35,10 @@ def command(
     file: Optional[Path] = typer.Option(None, "--file", help="CSV file to import.", rich_help_panel=FILES),
     map_file: Optional[Path] = typer.Option(None, "--map", help="Column map YAML for --driver csv.", rich_help_panel=FILES),
     bag: Optional[Path] = typer.Option(None, "--bag", help="ROS 1/2 bag to replay (--driver rosbag).", rich_help_panel=FILES),
-    bridge: Optional[str] = typer.Option(None, "--command", help="Bridge process speaking calib's JSON-lines protocol.", rich_help_panel=LIVE),
+    bridge: Optional[str] = typer.Option(None, "--command", help="Bridge process speaking calib's JSON-lines protocol ({run}, {set}, {python} are filled in).", rich_help_panel=LIVE),
+    timeout: Optional[float] = typer.Option(None, help="Seconds a bridge may take for move_to and reads (default: measure.exec.timeout, 30).", rich_help_panel=LIVE),
+    settle_timeout: Optional[float] = typer.Option(None, help="Seconds the robot may take to settle (default: measure.exec.settle_timeout, 10).", rich_help_panel=LIVE),
+    max_std: Optional[float] = typer.Option(None, help="Marker spread [m] beyond which a pose is too noisy (default: measure.exec.max_std, 5e-4).", rich_help_panel=LIVE),
 ) -> None:
     """Measure the planned poses (or import a file): one synchronised row per pose, resumable."""
     from stages.measure import run_measure
@@ -43,9 +46,27 @@ def command(
     options = {"noise": noise, "dropouts": dropouts, "outliers": outliers, "compliance": compliance,
                "backlash": backlash, "placement_error": placement_error, "rotation_error": rotation_error,
                "marker_error": marker_error, "delay": delay, "file": file, "map": map_file, "bag": bag,
-               "command": bridge}
+               "command": bridge, "timeout": timeout, "settle_timeout": settle_timeout, "max_std": max_std}
     res = run_measure(run, driver, set_name, options, poses=poses, seed=seed, restart=restart, retries=retries)
     rows = [[k, v] for k, v in sorted(res.counts.items())]
     rows += [["measured now", res.measured_now], ["already on disk", res.skipped],
              ["seconds", f"{res.seconds:.1f}"]]
     print_table(f"{res.path} ({res.driver})", ["status", "poses"], rows)
+    if res.driver == "rosbag":
+        _bag_summary(res.path)
+
+
+def _bag_summary(path: Path) -> None:
+    """The clock offset and plan matching recorded by the rosbag driver."""
+    from ..artifacts import split_csv_header
+
+    info = split_csv_header(path.read_text(encoding="utf-8"))[0].get("rosbag") or {}
+    off = info.get("clock_offset") or {}
+    if off:
+        typer.echo(f"tracker clock offset: {off.get('seconds')} s ({off.get('source')})")
+    if "unreached" in info:
+        typer.echo(f"planned poses matched: {info.get('matched')}, never reached: {len(info['unreached'])}"
+                   + (f" ({', '.join(info['unreached'][:10])}{' ...' if len(info['unreached']) > 10 else ''})"
+                      if info["unreached"] else ""))
+    if info.get("unmatched"):
+        typer.echo(f"plateaus matching no planned pose: {len(info['unmatched'])}")

@@ -16,6 +16,8 @@ from ..run import RunContext
 BUILTIN = {
     "sim": "calibcli.drivers.sim:SimDriver",
     "csv": "calibcli.drivers.csvfile:CsvDriver",
+    "rosbag": "calibcli.drivers.rosbag:RosbagDriver",
+    "exec": "calibcli.drivers.bridge:ExecDriver",
 }
 
 

@@ -5,6 +5,14 @@ robot:
   urdf: ur10e.urdf        # relative to this file
   base_link: base_link
   tool_link: flange
+joints:                   # all six are calibrated; ranges narrowed for sampling: the URDF's +-2 pi
+  # limits repeat every angle twice, and a 5-value grid over them holds only 2 distinct angles
+  shoulder_pan_joint: {lower: -2.8, upper: 2.8}
+  shoulder_lift_joint: {lower: -3.0, upper: 0.0}   # upper arm above the table
+  elbow_joint: {lower: -2.8, upper: 2.8}
+  wrist_1_joint: {lower: -2.8, upper: 2.8}
+  wrist_2_joint: {lower: -2.8, upper: 2.8}
+  wrist_3_joint: {lower: -2.8, upper: 2.8}
 markers:                  # metres, in tool_link's frame (flange frame, z out of the flange)
   # asymmetric 7-marker tool: 21 pairwise distances 55..144 mm, all different by >= 2.5 mm; not coplanar
   m1: [0.058, -0.013, 0.032]
