@@ -17,6 +17,7 @@ import numpy as np
 
 Evaluate = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]  # x -> (r, dpred/dx)
 DEFAULT_TOL = 1e-8
+ROUNDING = 1e-14  # a cost rise below this fraction of the start cost is rounding, not a bad step
 
 
 @dataclass
@@ -63,6 +64,9 @@ class Solver(ABC):
             r_new, J_new = evaluate(x_new)
             cost_new = 0.5 * float(r_new @ r_new)
             if not np.isfinite(cost_new) or cost_new > cost:
+                if np.isfinite(cost_new) and cost_new - cost <= ROUNDING * history[0]:
+                    reason = "converged"  # no lower cost to find within rounding: at the minimum
+                    break
                 if self.rejected():
                     continue
                 reason = "no descent"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -118,7 +119,7 @@ def run_export(run: Path, out: Path | None = None) -> ExportResult:
     robot = load_calibrated(ctx)
     urdf_path = out or run / CALIBRATED_URDF
     atomic_write_text(urdf_path, calibrated_urdf(robot))
-    doc = corrections(robot) | {"urdf": {"path": str(urdf_path), "sha256": sha256_file(urdf_path),
-                                         "source": str(input_path(run / MODEL, ctx.doc, "urdf"))}}
+    doc = corrections(robot) | {"urdf": {"path": os.path.relpath(urdf_path, run), "sha256": sha256_file(urdf_path),
+                                         "source": os.path.relpath(input_path(run / MODEL, ctx.doc, "urdf"), run)}}
     path = write_yaml(run / CORRECTIONS, "calib/corrections", doc, {"model": run / MODEL, "identified": run / IDENTIFIED})
     return ExportResult(urdf_path, path, doc)

@@ -104,8 +104,8 @@ def run_model(run: Path, cell_path: Path, seed: int = 0, configurations: int = 6
             entry["absorbed_by"] = [model.parameters[k].name for k, _ in result.dropped[i]]
         params.append(entry)
     body = {
-        "cell": {"name": cell.name, "path": str(cell.path)},
-        "robot": {"urdf": str(urdf_file), "base_link": cell.base_link, "tool_link": cell.tool_link,
+        "cell": {"name": cell.name},
+        "robot": {"base_link": cell.base_link, "tool_link": cell.tool_link,
                   "chain": [pl.name for pl in model.placements[1:]]},
         "joints": [{"name": n, "type": t, "lower": float(lo), "upper": float(hi)}
                    for n, t, lo, hi in zip(model.joint_names, model.joint_types, model.lower, model.upper)],

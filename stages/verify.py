@@ -9,10 +9,10 @@ import numpy as np
 
 from calibcli.artifacts import write_yaml
 from calibcli.errors import CalibError
-from calibcli.calibrated import load_calibrated
-from calibcli.measurements import load_measurements
+from calibcli.calibrated import CalibratedRobot, load_calibrated
+from calibcli.measurements import MeasurementSet, load_measurements
 from calibcli.registration import register
-from calibcli.run import IDENTIFIED, MODEL, REPORT, VERIFICATION, load_context, measurement_path
+from calibcli.run import IDENTIFIED, MODEL, REPORT, VERIFICATION, RunContext, load_context, measurement_path
 from calibcli.se3 import inverse
 
 
@@ -54,18 +54,14 @@ def plot_errors(path: Path, poses: list[str], nominal: np.ndarray, calibrated: n
     return path
 
 
-def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> VerifyResult:
-    """Compare nominal and calibrated predictions with the verification measurements."""
-    ctx = load_context(run)
-    cal = load_calibrated(ctx)
-    vpath = measurement_path(run, "verification")
-    data = load_measurements(vpath, list(ctx.model.joint_names), list(ctx.model.marker_names),
-                             rerun=f"calib measure {run} --set verification")
-    if len(data.poses) == 0:
-        raise CalibError("holds no usable pose", vpath)
+def evaluate(ctx: RunContext, cal: CalibratedRobot, data: MeasurementSet, reregister: bool = False) -> dict:
+    """Errors [m] of the nominal and the calibrated model on a measurement set, as the verification document.
+
+    The nominal robot gets its base registered on these very measurements (the best a nominal
+    model can do); the calibrated one keeps the identified base unless `reregister`.
+    """
     Q, P = data.Q, data.P
     seen = np.isfinite(P[..., 0])
-    # nominal robot, its base registered on these very measurements (the best a nominal model can do)
     nominal_pts = ctx.nominal_markers()
     known = np.isfinite(nominal_pts[:, 0])
     identified_pts = cal.model.marker_points(cal.theta)
@@ -88,10 +84,24 @@ def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> Verify
     per_pose = [{"pose": p, "nominal": [None if not np.isfinite(v) else float(v) for v in e_nom[i]],
                  "calibrated": [None if not np.isfinite(v) else float(v) for v in e_cal[i]]}
                 for i, p in enumerate(data.poses)]
-    doc = {"poses": len(data.poses), "readings": int(seen.sum()), "markers": list(ctx.model.marker_names),
-           "model": "identified.yaml (" + ("base re-registered" if reregister else "identified base") + ")",
-           "nominal": s_nom, "calibrated": s_cal, "improvement_percent": improvement,
-           "per_marker": per_marker, "per_pose": per_pose}
+    return {"poses": len(data.poses), "readings": int(seen.sum()), "markers": list(ctx.model.marker_names),
+            "model": "identified.yaml (" + ("base re-registered" if reregister else "identified base") + ")",
+            "nominal": s_nom, "calibrated": s_cal, "improvement_percent": improvement,
+            "per_marker": per_marker, "per_pose": per_pose}
+
+
+def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> VerifyResult:
+    """Compare nominal and calibrated predictions with the verification measurements."""
+    ctx = load_context(run)
+    cal = load_calibrated(ctx)
+    vpath = measurement_path(run, "verification")
+    data = load_measurements(vpath, list(ctx.model.joint_names), list(ctx.model.marker_names),
+                             rerun=f"calib measure {run} --set verification")
+    if len(data.poses) == 0:
+        raise CalibError("holds no usable pose", vpath)
+    doc = evaluate(ctx, cal, data, reregister)
+    e_nom = np.array([[np.nan if v is None else v for v in p["nominal"]] for p in doc["per_pose"]])
+    e_cal = np.array([[np.nan if v is None else v for v in p["calibrated"]] for p in doc["per_pose"]])
     png = plot_errors(run / REPORT / "verification.png", data.poses, e_nom, e_cal) if plot else None
     if png is not None:
         doc["plot"] = str(png.relative_to(run))

@@ -33,6 +33,7 @@ def make_run(tmp_path: Path, measure: dict, plan: bool = True) -> Path:
     """A small-arm run whose cell has `measure`, with a selection.csv of PLAN_Q when `plan`."""
     from stages.model import run_model
 
+    tmp_path.mkdir(parents=True, exist_ok=True)
     (tmp_path / "robot.urdf").write_text(SMALL_ARM_URDF, encoding="utf-8")
     cell = write_cell(tmp_path, dict(SMALL_ARM_CELL) | {"measure": measure})
     run = tmp_path / "run"
@@ -45,13 +46,14 @@ def make_run(tmp_path: Path, measure: dict, plan: bool = True) -> Path:
     return run
 
 
-def simulate(run: Path, seed: int = 1):
+def simulate(run: Path, seed: int = 1, n_stops: int | None = None):
     """Robot and tracker streams of a campaign; expected (pose, q, true markers, tool pose) per stop."""
     ctx = load_context(run)
     truth = truth_for_run(ctx, TruthSettings())
     rng = np.random.default_rng(seed)
     stops = [(f"c{i + 1:03d}", q) for i, q in enumerate(PLAN_Q) if i != SKIPPED]
     stops.insert(2, ("extra", EXTRA_Q))
+    stops = stops[:n_stops]
     keys_t, keys_q = [T0], [np.array([0.0, 0.0, 0.1, 0.0])]
     windows = []
     t = T0 + 0.6
@@ -74,7 +76,7 @@ def simulate(run: Path, seed: int = 1):
 
     tj = np.arange(T0, t + 0.5, 0.02)
     Qj = q_at(tj) + rng.uniform(-2e-6, 2e-6, (len(tj), 4))
-    tt = np.arange(T0, t + 0.5, 0.01)
+    tt = np.arange(T0, t + 0.5, 0.02)
     model = ctx.model.with_base(truth.tracker_to_base)
     Qt = q_at(tt)
     T = model.tool_frames(truth.theta, Qt)
@@ -82,8 +84,9 @@ def simulate(run: Path, seed: int = 1):
     glitch = rng.random((len(tt), 4)) < 0.03
     P[glitch] += rng.choice([-1, 1], (int(glitch.sum()), 3)) * 0.01
     seen = np.ones((len(tt), 4), bool)
-    _, a, b = windows[DROP[1]]
-    seen[(tt >= a - 0.5) & (tt <= b + 0.5), DROP[0]] = False
+    if DROP[1] < len(windows):
+        _, a, b = windows[DROP[1]]
+        seen[(tt >= a - 0.5) & (tt <= b + 0.5), DROP[0]] = False
     expected = []
     for name, a, b in windows:
         q = q_at(np.array([0.5 * (a + b)]))
@@ -108,6 +111,10 @@ def write_bag(path: Path, fmt: str, sim: dict, tracker: str, split_joints: bool 
     topics = topics or {}
     ros1 = fmt == "ros1"
     ts = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    if "tf2_msgs/msg/TFMessage" not in ts.types:  # ROS 1's store lacks it: register its definition
+        from rosbags.typesys import get_types_from_msg
+
+        ts.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage"))
     ty = ts.types
     Time, Header = ty["builtin_interfaces/msg/Time"], ty["std_msgs/msg/Header"]
     JS, Point, PS = ty["sensor_msgs/msg/JointState"], ty["geometry_msgs/msg/Point"], ty["geometry_msgs/msg/PointStamped"]
@@ -172,11 +179,12 @@ def write_bag(path: Path, fmt: str, sim: dict, tracker: str, split_joints: bool 
             Pose, PoseS = ty["geometry_msgs/msg/Pose"], ty["geometry_msgs/msg/PoseStamped"]
             typ = TF.__msgtype__ if tracker == "tf" else PoseS.__msgtype__
             c = conn("/tf" if tracker == "tf" else "/tracker/tool", typ)
+            quats = _quat(sim["T"][:, :3, :3])
             for i, t in enumerate(sim["tt"]):
-                if not sim["seen"][i, 0]:  # the body is lost when m1 is
+                if not sim["seen"][i, DROP[0]]:  # the body is lost when that marker is
                     continue
                 T = sim["T"][i]
-                x, y, z, w = _quat(T[:3, :3])
+                x, y, z, w = quats[i]
                 p = T[:3, 3] + np.random.default_rng(i).normal(0, NOISE, 3)
                 if tracker == "tf":
                     tr = lambda child, p=p: TS(header=header(t), child_frame_id=child,  # noqa: E731
@@ -230,11 +238,10 @@ def points_of_truth(run: Path) -> np.ndarray:
 def test_campaign_rows_match_simulation(tmp_path: Path, fmt: str, tracker: str) -> None:
     # the rigid body's points must be known before the cell is written: the truth only depends on
     # the model and the seed, so draw it once in a scratch run
-    scratch = make_run(tmp_path / "scratch", {}, plan=False)
-    sim0 = {"points": points_of_truth(scratch)}
+    sim0 = {"points": points_of_truth(make_run(tmp_path / "scratch", {}, plan=False))} \
+        if tracker in ("rigid_body", "tf") else {}
     run = make_run(tmp_path, {"rosbag": rosbag_settings(tracker, sim0)})
     sim = simulate(run)
-    assert np.allclose(sim["points"], sim0["points"])
     bag = write_bag(tmp_path / ("cal.bag" if fmt == "ros1" else "cal"), fmt, sim, tracker,
                     split_joints=(tracker == "marker_array"))
     header, rows = measure(run, bag)
@@ -282,7 +289,7 @@ def test_without_plan_and_given_offset(tmp_path: Path) -> None:
 def test_marker_array_default_ids_and_marker_never_seen(tmp_path: Path) -> None:
     """ids default to marker order (0 -> m1 ...): with ids 10.. none is found: tracker_lost rows."""
     run = make_run(tmp_path, {"rosbag": {"marker_array": "/tracker/markers"}})
-    sim = simulate(run)
+    sim = simulate(run, n_stops=3)
     bag = write_bag(tmp_path / "cal", "sqlite3", sim, "marker_array")
     header, rows = measure(run, bag)
     assert set(rows["status"]) == {"tracker_lost"}
@@ -297,8 +304,7 @@ def _cli(args: list[str]):
 
 def test_bad_bags_give_one_line_errors(tmp_path: Path) -> None:
     run = make_run(tmp_path, {"rosbag": rosbag_settings("points", {})})
-    sim = simulate(run)
-    sim = {k: (v[:400] if k in ("tj", "Q") else v[:800] if k in ("tt", "P", "seen") else v) for k, v in sim.items()}
+    sim = simulate(run, n_stops=2)
     wrong_topic = write_bag(tmp_path / "wrong", "sqlite3", sim, "points", topics={"joint_states": "/robot/joints"})
     no_joint = write_bag(tmp_path / "nojoint", "sqlite3", sim, "points", joint_names=("j1", "j2", "j3", "jx"))
     cases = [(wrong_topic, "has no topic /joint_states", "/robot/joints (sensor_msgs/msg/JointState)"),

@@ -25,7 +25,7 @@ def exponential_problem(noise: float = 0.0, seed: int = 0):
         J = np.stack([e, x[0] * t * e, np.ones_like(t)], axis=1)  # d pred / d x
         return y - pred, J
 
-    return evaluate, truth, np.array([1.0, -0.5, 0.0])
+    return evaluate, truth, np.array([3.0, -2.0, 0.0])
 
 
 def rigid_problem(seed: int = 1):
@@ -143,9 +143,23 @@ def test_solver_names_and_aliases():
         make_solver("newton")
 
 
-def test_levenberg_marquardt_survives_bad_start():
-    """From far away Gauss-Newton steps overshoot; LM's damping must still reach the solution."""
+def test_levenberg_marquardt_damping_rescues_a_bad_start():
+    """From here the undamped Gauss-Newton step raises the cost (and GN says so); LM's damping
+    must still reach the solution."""
     evaluate, truth, _ = exponential_problem()
-    res = make_solver("levenberg-marquardt").solve(evaluate, np.array([10.0, 3.0, -5.0]))
+    x0 = np.array([1.0, -0.5, 0.0])
+    gn = make_solver("gauss-newton").solve(evaluate, x0)
+    assert gn.reason == "no descent"
+    np.testing.assert_array_equal(gn.x, x0)  # a rejected step is not taken
+    res = make_solver("levenberg-marquardt").solve(evaluate, x0)
     assert res.reason == "converged"
-    np.testing.assert_allclose(res.x, truth, atol=1e-6)
+    np.testing.assert_allclose(res.x, truth, atol=1e-7)
+
+
+def test_gradient_descent_at_exact_minimum_says_converged():
+    """Noise-free data: steepest descent reaches the solution to rounding; the last step cannot
+    lower a cost of ~1e-30 and that is convergence, not 'no descent'."""
+    evaluate, truth, _ = exponential_problem()
+    res = make_solver("gradient-descent").solve(evaluate, np.array([1.8, -1.1, 0.4]))
+    np.testing.assert_allclose(res.x, truth, atol=1e-9)
+    assert res.reason == "converged", (res.reason, res.iterations, res.history[-3:])

@@ -69,7 +69,7 @@ class CsvDriver(Driver):
             self.map_path = mp
 
     def meta(self) -> dict[str, Any]:
-        return {"source": str(self.path.resolve()), "map": self.map}
+        return {"source": self.path.name, "map": self.map}
 
     def _column(self, frame, wanted: list[str], what: str) -> str:
         for c in wanted:

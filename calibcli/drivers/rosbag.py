@@ -196,7 +196,10 @@ def estimate_clock_offset(data: BagData, step: float = OFFSET_STEP) -> tuple[flo
         speeds.append(sp)
     if not speeds:
         return 0.0, float("nan")
-    with np.errstate(all="ignore"):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # bins where no marker was seen
         s = np.nanmedian(np.stack(speeds), axis=0) if len(speeds) > 1 else speeds[0]
     valid = np.isfinite(s)
     if valid.sum() < 10 or len(r) < 10:

@@ -1,0 +1,66 @@
+case: panda-compliance
+command: make regression-update  (= .venv/bin/python tests/regression.py --update)
+tolerance:
+  relative: 0.02
+  absolute_m: 1.0e-06
+identify_options:
+  model: geometric+compliance
+figures:
+  identifiable:
+  - base.tx
+  - base.ty
+  - base.tz
+  - base.rx
+  - base.ry
+  - base.rz
+  - panda_joint2.tx
+  - panda_joint2.tz
+  - panda_joint2.rx
+  - panda_joint2.rz
+  - panda_joint3.tx
+  - panda_joint3.tz
+  - panda_joint3.rx
+  - panda_joint3.rz
+  - panda_joint4.tx
+  - panda_joint4.tz
+  - panda_joint4.rx
+  - panda_joint4.rz
+  - panda_joint5.tx
+  - panda_joint5.tz
+  - panda_joint5.rx
+  - panda_joint5.rz
+  - panda_joint6.tx
+  - panda_joint6.tz
+  - panda_joint6.rx
+  - panda_joint6.rz
+  - panda_joint7.tx
+  - panda_joint7.rx
+  - marker.m1.x
+  - marker.m1.y
+  - marker.m1.z
+  - marker.m2.x
+  - marker.m2.y
+  - marker.m2.z
+  - marker.m3.x
+  - marker.m3.y
+  - marker.m3.z
+  - marker.m4.x
+  - marker.m4.y
+  - marker.m4.z
+  - marker.m5.x
+  - marker.m5.y
+  - marker.m5.z
+  - marker.m6.x
+  - marker.m6.y
+  - marker.m6.z
+  - marker.m7.x
+  - marker.m7.y
+  - marker.m7.z
+  free_parameters: 54
+  rejected_readings: 0
+  residual_rms: 0.00016668977182863616
+  verification_nominal_mean: 0.003544565021905491
+  verification_calibrated_mean: 0.00015671058376774688
+  verification_calibrated_rms: 0.0001704252249420731
+  verification_calibrated_max: 0.0003786120438646038
+  mean_error_vs_truth: 4.027374556708583e-05

@@ -1,0 +1,59 @@
+case: tiago-mocap
+command: make regression-update  (= .venv/bin/python tests/regression.py --update)
+tolerance:
+  relative: 0.02
+  absolute_m: 1.0e-06
+identify_options:
+  model: geometric+compliance+backlash
+figures:
+  identifiable:
+  - base.tx
+  - base.ty
+  - base.tz
+  - base.rx
+  - base.ry
+  - base.rz
+  - arm_1_joint.rx
+  - arm_1_joint.ry
+  - arm_2_joint.tx
+  - arm_2_joint.tz
+  - arm_2_joint.rx
+  - arm_2_joint.rz
+  - arm_3_joint.tx
+  - arm_3_joint.tz
+  - arm_3_joint.rx
+  - arm_3_joint.rz
+  - arm_4_joint.ty
+  - arm_4_joint.tz
+  - arm_4_joint.ry
+  - arm_4_joint.rz
+  - arm_5_joint.ty
+  - arm_5_joint.tz
+  - arm_5_joint.ry
+  - arm_5_joint.rz
+  - arm_6_joint.ty
+  - arm_6_joint.tz
+  - arm_6_joint.ry
+  - arm_6_joint.rz
+  - arm_7_joint.tx
+  - arm_7_joint.rx
+  - marker.p1.x
+  - marker.p1.y
+  - marker.p1.z
+  - marker.p2.x
+  - marker.p2.y
+  - marker.p2.z
+  - marker.p3.x
+  - marker.p3.y
+  - marker.p3.z
+  - marker.p4.x
+  - marker.p4.y
+  - marker.p4.z
+  free_parameters: 56
+  rejected_readings: 5
+  residual_rms: 0.0009083719331742582
+  verification_nominal_mean: 0.00898053790411951
+  verification_calibrated_mean: 0.002612026554936985
+  verification_calibrated_rms: 0.003006827928196235
+  verification_calibrated_max: 0.009865364662602669
+  validation_p1_rmse: 0.0025498175681320403

@@ -1,0 +1,61 @@
+case: ur10e-sim
+command: make regression-update  (= .venv/bin/python tests/regression.py --update)
+tolerance:
+  relative: 0.02
+  absolute_m: 1.0e-06
+identify_options: {}
+figures:
+  identifiable:
+  - base.tx
+  - base.ty
+  - base.tz
+  - base.rx
+  - base.ry
+  - base.rz
+  - shoulder_lift_joint.tx
+  - shoulder_lift_joint.tz
+  - shoulder_lift_joint.rx
+  - shoulder_lift_joint.rz
+  - elbow_joint.tx
+  - elbow_joint.ty
+  - elbow_joint.rx
+  - elbow_joint.ry
+  - wrist_1_joint.tx
+  - wrist_1_joint.ty
+  - wrist_1_joint.rx
+  - wrist_1_joint.ry
+  - wrist_2_joint.tx
+  - wrist_2_joint.tz
+  - wrist_2_joint.rx
+  - wrist_2_joint.rz
+  - wrist_3_joint.tx
+  - wrist_3_joint.rx
+  - marker.m1.x
+  - marker.m1.y
+  - marker.m1.z
+  - marker.m2.x
+  - marker.m2.y
+  - marker.m2.z
+  - marker.m3.x
+  - marker.m3.y
+  - marker.m3.z
+  - marker.m4.x
+  - marker.m4.y
+  - marker.m4.z
+  - marker.m5.x
+  - marker.m5.y
+  - marker.m5.z
+  - marker.m6.x
+  - marker.m6.y
+  - marker.m6.z
+  - marker.m7.x
+  - marker.m7.y
+  - marker.m7.z
+  free_parameters: 45
+  rejected_readings: 5
+  residual_rms: 0.00016659041337820066
+  verification_nominal_mean: 0.0037305254506128436
+  verification_calibrated_mean: 0.00021615682238850005
+  verification_calibrated_rms: 0.000788131657253762
+  verification_calibrated_max: 0.010992461760155682
+  mean_error_vs_truth: 3.731590032195221e-05
