@@ -8,7 +8,7 @@ CALIB  := $(BIN)/calib
 STAMP  := $(VENV)/.installed-stamp
 DEMO   := runs/demo-ur10e
 
-.PHONY: install demo test bench clean
+.PHONY: install demo test bench clean regression-update all-runs
 
 install: $(STAMP)
 
@@ -19,8 +19,11 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(CALIB) model $(DEMO) --cell example_cell/ur10e/cell.yaml
-	$(CALIB) measure $(DEMO) --driver sim --poses 90 --restart
-	$(CALIB) measure $(DEMO) --driver sim --set verification --poses 30 --restart
+	$(CALIB) sample $(DEMO)
+	$(CALIB) select $(DEMO)
+	$(CALIB) select $(DEMO) --set verification
+	$(CALIB) measure $(DEMO) --driver sim --restart
+	$(CALIB) measure $(DEMO) --driver sim --set verification --restart
 	$(CALIB) identify $(DEMO)
 	$(CALIB) verify $(DEMO)
 	$(CALIB) export-urdf $(DEMO)
@@ -30,6 +33,64 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py
+
+regression-update: $(STAMP)
+	$(BIN)/python tests/regression.py --update
+
+# ---------------------------------------------------------------------------------------------
+# Batch runs. One run per cell; each artifact is a target that depends on the artifacts it is
+# made from, so `make` redoes only what changed:
+#   make runs/NAME/calibrated.urdf CELL=cells/NAME/cell.yaml [DATA=cal.csv VDATA=ver.csv MAP=map.yaml]
+#   make -j2 all-runs [CELLS_DIR=cells]      # every CELLS_DIR/*/cell.yaml -> runs/*/calibrated.urdf
+# Without DATA the campaign is simulated (sample -> select -> measure --driver sim).
+# all-runs picks up, next to each cell.yaml, calibration.csv / verification.csv / map.yaml and
+# identify.args (extra `calib identify` options) when they exist.
+CELLS_DIR ?= example_cell
+IDENTIFY_ARGS ?=
+SIM_ARGS ?=
+CELL_FILES := $(wildcard $(CELLS_DIR)/*/cell.yaml)
+RUN_NAMES := $(patsubst $(CELLS_DIR)/%/cell.yaml,%,$(CELL_FILES))
+MAPARG = $(if $(MAP),--map $(MAP))
+
+runs/%/model.yaml: $(CELL) | $(STAMP)
+	$(if $(CELL),,$(error give CELL=path/to/cell.yaml for runs/$*))
+	$(CALIB) model runs/$* --cell $(CELL)
+
+runs/%/samples.csv: runs/%/model.yaml
+	$(CALIB) sample runs/$*
+
+runs/%/selection.csv: runs/%/samples.csv
+	$(CALIB) select runs/$*
+
+runs/%/selection-verification.csv: runs/%/selection.csv
+	$(CALIB) select runs/$* --set verification
+
+runs/%/measurements/calibration.csv: runs/%/model.yaml $(if $(DATA),$(DATA),runs/%/selection.csv)
+	$(if $(DATA),$(CALIB) measure runs/$* --driver csv --file $(DATA) $(MAPARG),$(CALIB) measure runs/$* --driver sim --restart $(SIM_ARGS))
+
+runs/%/measurements/verification.csv: runs/%/model.yaml $(if $(VDATA),$(VDATA),runs/%/selection-verification.csv)
+	$(if $(VDATA),$(CALIB) measure runs/$* --driver csv --set verification --file $(VDATA) $(MAPARG),$(CALIB) measure runs/$* --driver sim --set verification --restart $(SIM_ARGS))
+
+runs/%/identified.yaml: runs/%/measurements/calibration.csv
+	$(CALIB) identify runs/$* $(IDENTIFY_ARGS)
+
+runs/%/verification.yaml: runs/%/identified.yaml runs/%/measurements/verification.csv
+	$(CALIB) verify runs/$*
+
+runs/%/calibrated.urdf: runs/%/identified.yaml runs/%/verification.yaml
+	$(CALIB) export-urdf runs/$*
+
+.SECONDARY:  # keep the intermediate artifacts
+
+all-runs: $(addprefix batch-,$(RUN_NAMES))
+
+batch-%: | $(STAMP)
+	@d=$(CELLS_DIR)/$*; \
+	$(MAKE) --no-print-directory runs/$*/calibrated.urdf CELL=$$d/cell.yaml \
+	  $$( [ -f $$d/calibration.csv ] && echo DATA=$$d/calibration.csv ) \
+	  $$( [ -f $$d/verification.csv ] && echo VDATA=$$d/verification.csv ) \
+	  $$( [ -f $$d/map.yaml ] && echo MAP=$$d/map.yaml ) \
+	  $$( [ -f $$d/identify.args ] && echo "IDENTIFY_ARGS='$$(cat $$d/identify.args)'" )
 
 clean:
 	rm -rf runs .pytest_cache

@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 import importlib
+import os
 
 import typer
+
+# Calibration matrices are small: BLAS threads only cost time (badly so on a loaded machine) and
+# make float reductions depend on the thread count. Set before numpy is imported by a command.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 from . import __version__
 

@@ -107,6 +107,9 @@ def load_cell(path: str | Path) -> Cell:
         raise CalibError(f"not valid YAML ({getattr(exc, 'problem', exc)})", path, where) from None
     if not isinstance(raw, dict):
         raise CalibError("expected a mapping with at least 'robot' and 'markers'", path)
+    robot = raw.get("robot")
+    if isinstance(robot, dict) and ("urdf" in robot) == ("dh" in robot):
+        raise CalibError("give exactly one of robot.urdf (a URDF file) or robot.dh (a DH table)", path, "field robot")
     validate(raw, "cell", path)
     base = path.parent
     robot = raw["robot"]

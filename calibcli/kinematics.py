@@ -7,6 +7,7 @@ markers j; q_eff = q + c * tau_gravity(q) + b * approach_direction (compliance, 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -165,19 +166,20 @@ def _axis_index(axis: np.ndarray, joint: str, path: str) -> int:
 
 def build_model(urdf: Urdf, base_link: str, tool_link: str, markers: list[str],
                 joints: tuple[str, ...] | None = None,
-                ranges: dict[str, tuple[float | None, float | None]] | None = None) -> KinematicModel:
+                ranges: dict[str, tuple[float | None, float | None]] | None = None,
+                cell: str | Path | None = None) -> KinematicModel:
     """The calibration model of the chain base_link -> tool_link of a URDF.
 
     Movable joints on the chain that `joints` leaves out are held at zero.
     """
-    chain = urdf.chain(base_link, tool_link)
+    chain = urdf.chain(base_link, tool_link, cell)
     movable = [j.name for j in chain if j.movable]
     selected = list(joints) if joints is not None else movable
     for name in selected:
         if name not in movable:
             raise CalibError(
                 f"joint '{name}' is not a movable joint on the chain {base_link} -> {tool_link}; "
-                f"the chain's movable joints are: {', '.join(movable)}", urdf.path, "field joints")
+                f"the chain's movable joints are: {', '.join(movable)}", cell or urdf.path, "field joints")
     selected = [j for j in movable if j in selected]  # chain order
     ranges = ranges or {}
     placements = [Placement("base", np.eye(4), None, np.zeros(3), None)]

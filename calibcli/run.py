@@ -41,6 +41,12 @@ def default_run(cell_path: Path | None, run: Path | None) -> Path:
     return Path("runs") / load_cell(cell_path).name
 
 
+def cell_model(cell: Cell, urdf: Urdf) -> KinematicModel:
+    """The calibration model a cell describes (errors name cell.yaml's fields)."""
+    return build_model(urdf, cell.base_link, cell.tool_link, list(cell.markers), cell.joints, cell.ranges,
+                       cell=cell.path)
+
+
 @dataclass(frozen=True)
 class RunContext:
     """What `calib model` fixed for a run: the cell, the robot and the calibration model."""
@@ -70,7 +76,7 @@ def load_context(run: str | Path) -> RunContext:
     cell = load_cell(input_path(path, doc, "cell"))
     urdf_path = input_path(path, doc, "urdf")
     urdf = parse_urdf(urdf_path.read_text(encoding="utf-8"), str(urdf_path))
-    model = build_model(urdf, cell.base_link, cell.tool_link, list(cell.markers), cell.joints, cell.ranges)
+    model = cell_model(cell, urdf)
     names = [p["name"] for p in doc["parameters"]]
     if names != [p.name for p in model.parameters]:
         raise CalibError(f"parameters differ from what this calib builds; rerun `calib model {run}`", path)

@@ -44,14 +44,17 @@ class Urdf:
     joints: dict[str, UrdfJoint]
     text: str
 
-    def chain(self, base_link: str, tool_link: str) -> list[UrdfJoint]:
-        """The joints from base_link down to tool_link, base first."""
+    def chain(self, base_link: str, tool_link: str, cell: str | Path | None = None) -> list[UrdfJoint]:
+        """The joints from base_link down to tool_link, base first.
+
+        Errors name `cell` (the file where the links were chosen) when given, else the URDF.
+        """
+        source = cell or self.path
         for role, link in (("base_link", base_link), ("tool_link", tool_link)):
             if link not in self.links:
                 raise CalibError(
-                    f"{role} '{link}' is not a link of {Path(self.path).name}; links are: "
-                    + ", ".join(self.links),
-                    self.path,
+                    f"{role} '{link}' is not a link of {Path(self.path).name}; links are: " + ", ".join(self.links),
+                    source, f"field robot.{role}" if cell else None,
                 )
         by_child = {j.child: j for j in self.joints.values()}
         out: list[UrdfJoint] = []
@@ -59,9 +62,9 @@ class Urdf:
         while link != base_link:
             if link not in by_child:
                 raise CalibError(
-                    f"tool_link '{tool_link}' is not below base_link '{base_link}' in the URDF tree; "
-                    "pick a base_link that is an ancestor of tool_link",
-                    self.path,
+                    f"tool_link '{tool_link}' is not below base_link '{base_link}' in the tree of "
+                    f"{Path(self.path).name}; pick a base_link that is an ancestor of tool_link",
+                    source, "field robot.tool_link" if cell else None,
                 )
             joint = by_child[link]
             out.append(joint)

@@ -193,6 +193,8 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
                       "sigma_per_axis": float(np.sqrt(s2)), "per_marker": per_marker},
         "counts": {"free": len(free), "unidentifiable": len(unidentifiable)},
         "parameters": params,
+        "correlation": {"parameters": [model.parameters[i].name for i in free],
+                        "matrix": np.round(np.nan_to_num(corr), 4)},
         "high_correlations": high,
         "rejected_readings": rejected_list,
         "timing": {"seconds": round(time.time() - t0, 4)},

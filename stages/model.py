@@ -13,8 +13,8 @@ from calibcli.artifacts import atomic_write_text, write_yaml
 from calibcli.cell import Cell, load_cell
 from calibcli.errors import CalibError
 from calibcli.identifiability import DEFAULT_TOL, Identifiability, analyse, random_configurations
-from calibcli.kinematics import KinematicModel, build_model
-from calibcli.run import MODEL
+from calibcli.kinematics import KinematicModel
+from calibcli.run import MODEL, cell_model
 from calibcli.urdf import Urdf, parse_urdf
 
 log = logging.getLogger(__name__)
@@ -76,7 +76,7 @@ def run_model(run: Path, cell_path: Path, seed: int = 0, configurations: int = 6
     else:
         urdf_file = run / "robot.urdf"
     urdf = parse_urdf(cell.urdf_text, str(urdf_file))
-    model = build_model(urdf, cell.base_link, cell.tool_link, list(cell.markers), cell.joints, cell.ranges)
+    model = cell_model(cell, urdf)
     if model.n_joints == 0:
         raise CalibError("no movable joint between base_link and tool_link", cell.path, "field robot")
     Q = random_configurations(model, configurations, seed)

@@ -9,7 +9,7 @@ import pytest
 
 from calibcli.cell import load_cell
 from calibcli.errors import CalibError
-from calibcli.kinematics import build_model
+from calibcli.run import cell_model
 from calibcli.urdf import parse_urdf
 
 from conftest import SMALL_ARM_CELL, SMALL_ARM_URDF, write_cell
@@ -19,7 +19,7 @@ def load_all(path):
     """What `calib model` does with a cell before any maths: cell, URDF, chain, joints."""
     cell = load_cell(path)
     urdf = parse_urdf(cell.urdf_text, str(cell.urdf_path or path.parent / "robot.urdf"))
-    return cell, build_model(urdf, cell.base_link, cell.tool_link, list(cell.markers), cell.joints, cell.ranges)
+    return cell, cell_model(cell, urdf)
 
 
 def edited(**changes) -> dict:
@@ -100,14 +100,14 @@ BAD = [
     ("no markers", edited(markers={}), "cell.yaml", ["field markers"]),
     ("markers missing", edited(markers=KeyError), "cell.yaml", ["'markers' is a required property"]),
     ("neither urdf nor dh", edited(robot__urdf=KeyError), "cell.yaml", ["field robot"]),
-    ("base_link not in urdf", edited(robot__base_link="bse_link"), "robot.urdf",
-     ["base_link 'bse_link' is not a link", "links are: world, base_link"]),
-    ("tool_link not in urdf", edited(robot__tool_link="tol"), "robot.urdf", ["tool_link 'tol' is not a link"]),
-    ("tool_link not below base_link", edited(robot__base_link="camera"), "robot.urdf",
+    ("base_link not in urdf", edited(robot__base_link="bse_link"), "cell.yaml",
+     ["field robot.base_link", "base_link 'bse_link' is not a link", "links are: world, base_link"]),
+    ("tool_link not in urdf", edited(robot__tool_link="tol"), "cell.yaml", ["field robot.tool_link", "tool_link 'tol' is not a link"]),
+    ("tool_link not below base_link", edited(robot__base_link="camera"), "cell.yaml",
      ["tool_link 'tool' is not below base_link 'camera'"]),
-    ("joint not on the chain", edited(joints=["j1", "camera_joint"]), "robot.urdf",
+    ("joint not on the chain", edited(joints=["j1", "camera_joint"]), "cell.yaml",
      ["field joints", "'camera_joint'", "movable joints are: j1, j2, j3, j4"]),
-    ("joint unknown", edited(joints={"j9": None}), "robot.urdf", ["field joints", "'j9'", "j1, j2, j3, j4"]),
+    ("joint unknown", edited(joints={"j9": None}), "cell.yaml", ["field joints", "'j9'", "j1, j2, j3, j4"]),
     ("dh row missing a field",
      edited(robot={"base_link": "b", "tool_link": "t", "dh": {"convention": "standard", "rows": [
          {"joint": "j1", "a": 0, "alpha": 0, "theta": 0, "lower": -1, "upper": 1}]}}),

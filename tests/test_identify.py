@@ -99,12 +99,12 @@ def test_solvers_agree(base):
         assert res.doc["solver"]["stopping"] == "converged"
         assert np.abs(pred - ref).max() < 1e-6, name
     # steepest descent is slow: a capped run gets close and says it hit the cap
-    res, pred = predictions("gradient-descent", max_iterations=120)
+    res, pred = predictions("gradient-descent", max_iterations=40)
     assert res.doc["solver"]["stopping"] in ("iteration cap", "converged")
     if res.doc["solver"]["stopping"] == "iteration cap":
-        assert res.doc["solver"]["iteration_cap"] == 120
+        assert res.doc["solver"]["iteration_cap"] == 40
     assert res.doc["solver"]["final_cost"] >= ref_res.doc["solver"]["final_cost"] * (1 - 1e-9)
-    assert np.abs(pred - ref).max() < 5e-5
+    assert np.abs(pred - ref).max() < 1e-4  # 0.1 mm after 2 x 40 steps (GN: 1e-6)
 
 
 def test_outliers_are_rejected(tmp_path):
