@@ -47,6 +47,7 @@ regression-update: $(STAMP)
 # identify.args (extra `calib identify` options) when they exist.
 CELLS_DIR ?= example_cell
 IDENTIFY_ARGS ?=
+ARGS_FILE ?=
 SIM_ARGS ?=
 CELL_FILES := $(wildcard $(CELLS_DIR)/*/cell.yaml)
 RUN_NAMES := $(patsubst $(CELLS_DIR)/%/cell.yaml,%,$(CELL_FILES))
@@ -71,7 +72,7 @@ runs/%/measurements/calibration.csv: runs/%/model.yaml $(if $(DATA),$(DATA),runs
 runs/%/measurements/verification.csv: runs/%/model.yaml $(if $(VDATA),$(VDATA),runs/%/selection-verification.csv)
 	$(if $(VDATA),$(CALIB) measure runs/$* --driver csv --set verification --file $(VDATA) $(MAPARG),$(CALIB) measure runs/$* --driver sim --set verification --restart $(SIM_ARGS))
 
-runs/%/identified.yaml: runs/%/measurements/calibration.csv
+runs/%/identified.yaml: runs/%/measurements/calibration.csv $(ARGS_FILE)
 	$(CALIB) identify runs/$* $(IDENTIFY_ARGS)
 
 runs/%/verification.yaml: runs/%/identified.yaml runs/%/measurements/verification.csv
@@ -85,12 +86,12 @@ runs/%/calibrated.urdf: runs/%/identified.yaml runs/%/verification.yaml
 all-runs: $(addprefix batch-,$(RUN_NAMES))
 
 batch-%: | $(STAMP)
-	@d=$(CELLS_DIR)/$*; \
-	$(MAKE) --no-print-directory runs/$*/calibrated.urdf CELL=$$d/cell.yaml \
-	  $$( [ -f $$d/calibration.csv ] && echo DATA=$$d/calibration.csv ) \
-	  $$( [ -f $$d/verification.csv ] && echo VDATA=$$d/verification.csv ) \
-	  $$( [ -f $$d/map.yaml ] && echo MAP=$$d/map.yaml ) \
-	  $$( [ -f $$d/identify.args ] && echo "IDENTIFY_ARGS='$$(cat $$d/identify.args)'" )
+	$(MAKE) --no-print-directory runs/$*/calibrated.urdf CELL=$(CELLS_DIR)/$*/cell.yaml \
+	  $(if $(wildcard $(CELLS_DIR)/$*/calibration.csv),DATA=$(CELLS_DIR)/$*/calibration.csv) \
+	  $(if $(wildcard $(CELLS_DIR)/$*/verification.csv),VDATA=$(CELLS_DIR)/$*/verification.csv) \
+	  $(if $(wildcard $(CELLS_DIR)/$*/map.yaml),MAP=$(CELLS_DIR)/$*/map.yaml) \
+	  $(if $(wildcard $(CELLS_DIR)/$*/identify.args),ARGS_FILE=$(CELLS_DIR)/$*/identify.args \
+	    IDENTIFY_ARGS="$(shell cat $(CELLS_DIR)/$*/identify.args)")
 
 clean:
 	rm -rf runs .pytest_cache

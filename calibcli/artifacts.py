@@ -55,6 +55,23 @@ def sha256_file(path: str | Path) -> str:
     return h.hexdigest()
 
 
+CELL_VOLATILE = ("measure",)  # cell.yaml sections that no artifact is made from (driver settings)
+
+
+def input_sha256(role: str, path: str | Path) -> str:
+    """The hash an artifact records for an input: the file's, except for the cell, where the
+    driver settings (`measure:`) are left out so adding bag topics does not outdate the model."""
+    if role == "cell":
+        try:
+            doc = load_yaml_text(Path(path).read_text(encoding="utf-8"))
+        except yaml.YAMLError:
+            doc = None
+        if isinstance(doc, dict):
+            kept = {k: v for k, v in doc.items() if k not in CELL_VOLATILE}
+            return hashlib.sha256(yaml.dump(kept, Dumper=_Dumper, sort_keys=True).encode()).hexdigest()
+    return sha256_file(path)
+
+
 def _plain(obj: Any) -> Any:
     """numpy scalars/arrays and Paths -> plain YAML types."""
     if isinstance(obj, dict):
@@ -105,7 +122,7 @@ def make_header(schema: str, out_path: Path, inputs: dict[str, Path]) -> dict[st
         "calib_version": __version__,
         "created": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
         "inputs": {
-            role: {"path": _rel(Path(p), out_path.parent), "sha256": sha256_file(p)}
+            role: {"path": _rel(Path(p), out_path.parent), "sha256": input_sha256(role, p)}
             for role, p in inputs.items()
         },
     }
@@ -136,7 +153,7 @@ def check_header(path: Path, header: dict[str, Any], schema: str, rerun: str) ->
         src = (path.parent / rec["path"]).resolve()
         if not src.is_file():
             raise CalibError(f"was made from {src} ({role}), which no longer exists; rerun `{rerun}`", path)
-        if sha256_file(src) != rec["sha256"]:
+        if input_sha256(role, src) != rec["sha256"]:
             raise CalibError(
                 f"is stale: its input {src} ({role}) changed after it was made; rerun `{rerun}`", path)
 

@@ -145,7 +145,8 @@ def read_frame(path: Path, body: str, joints: list[str], markers: list[str]):
         if col not in frame.columns:
             raise CalibError(f"column '{col}' is missing", path)
     for col in need + [f"dir_{j}" for j in joints if f"dir_{j}" in frame.columns]:
-        if frame[col].dtype == object and len(frame):  # (an empty body reads as object columns)
+        # text read as object (pandas 2) or str (pandas 3) dtype; an empty body reads as text
+        if not pd.api.types.is_numeric_dtype(frame[col]) and len(frame):
             bad = pd.to_numeric(frame[col], errors="coerce").isna() & (frame[col] != "")
             row = int(np.argmax(bad.to_numpy()))
             raise CalibError(f"'{frame[col].iloc[row]}' is not a number", path, f"row {row + 1}, column {col}")

@@ -42,6 +42,16 @@ def label(text: str) -> str:
     return str(text).replace("$", r"\$")
 
 
+def _plain_log(axis) -> None:
+    """Log-axis ticks as plain numbers (0.1, 0.2, 1, 10) rather than powers of ten."""
+    from matplotlib.ticker import FuncFormatter, LogLocator
+
+    fmt = FuncFormatter(lambda v, _: f"{v:g}")
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(fmt)
+    axis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
+
+
 def _pose_ticks(ax, poses: list[str], start: int) -> None:
     """Pose ids as x tick labels (thinned to at most ~40) at x = start, start + 1, ..."""
     step = max(1, int(np.ceil(len(poses) / 40)))
@@ -60,6 +70,7 @@ def plot_errors(path: Path, poses: list[str], nominal: np.ndarray, calibrated: n
     ax.semilogy(x, nom, "o-", ms=3, lw=1, color=NOMINAL, label="nominal model (base registered)")
     ax.semilogy(x, cal, "s-", ms=3, lw=1, color=CALIBRATED, label="calibrated model")
     ax.set_xlim(0.5, len(poses) + 0.5)
+    _plain_log(ax.yaxis)
     _pose_ticks(ax, poses, 1)
     ax.set_xlabel("verification pose")
     ax.set_ylabel("mean marker position error [mm]")
@@ -86,10 +97,9 @@ def plot_marker_errors(path: Path, poses: list[str], markers: list[str], nominal
     if hi <= lo:
         hi = lo * 10
     norm = LogNorm(vmin=lo, vmax=hi)
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("#d9d9d9")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="#d9d9d9")
     height = 1.6 + 0.5 * max(len(markers), 1)
-    fig, axes = plt.subplots(2, 1, figsize=(9, height), dpi=120, sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(9, height), dpi=120, sharex=True, layout="constrained")
     for ax, e, title in ((axes[0], nom, "nominal model"), (axes[1], cal, "calibrated model")):
         img = ax.imshow(np.ma.masked_invalid(np.where(e > 0, e, np.nan)).T, aspect="auto", cmap=cmap,
                         norm=norm, interpolation="nearest")
@@ -99,8 +109,8 @@ def plot_marker_errors(path: Path, poses: list[str], markers: list[str], nominal
         ax.set_ylabel("marker")
     _pose_ticks(axes[1], poses, 0)
     axes[1].set_xlabel("verification pose")
-    fig.tight_layout()
-    fig.colorbar(img, ax=list(axes), label="position error [mm]", fraction=0.04, pad=0.02)
+    bar = fig.colorbar(img, ax=list(axes), label="position error [mm]", fraction=0.04, pad=0.02)
+    _plain_log(bar.ax.yaxis)
     return _save(fig, path)
 
 
@@ -120,11 +130,13 @@ def plot_histogram(path: Path, nominal: np.ndarray, calibrated: np.ndarray) -> P
         if len(values):
             ax.axvline(values.mean(), color=color, lw=1.2, ls="--")
     ax.set_xscale("log")
+    _plain_log(ax.xaxis)
     ax.set_xlabel("marker position error [mm] (dashed: mean)")
     ax.set_ylabel("readings")
     ax.set_title("Distribution of the verification errors")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
+    ax.set_ylim(0, ax.get_ylim()[1] * 1.25)
+    ax.legend(loc="upper center", ncol=2)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -142,13 +154,13 @@ def plot_residuals(path: Path, markers: list[str], rms: list[float | None], peak
     top = np.nanmax(m) if np.isfinite(m).any() else 1.0
     for i, n in enumerate(rejected):
         if n:
-            ax.annotate(f"{n} rejected", (x[i], top * 1.02), ha="center", fontsize=7, color=NOMINAL)
-    ax.set_ylim(0, top * 1.15)
+            ax.annotate(f"{n} rejected", (x[i], top * 1.03), ha="center", fontsize=7, color=NOMINAL)
+    ax.set_ylim(0, top * 1.3)
     ax.set_xticks(x)
     ax.set_xticklabels([label(n) for n in markers], fontsize=8)
     ax.set_ylabel("residual [mm]")
     ax.set_title("Calibration residuals per marker (readings kept)")
     ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(loc="lower right")
+    ax.legend(loc="upper left", ncol=2, fontsize=8)
     fig.tight_layout()
     return _save(fig, path)

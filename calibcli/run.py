@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .artifacts import input_path, read_yaml
+from .artifacts import check_header, input_path, read_yaml
 from .cell import Cell, load_cell
 from .errors import CalibError
 from .kinematics import KinematicModel, build_model
@@ -72,8 +73,13 @@ def load_context(run: str | Path) -> RunContext:
     """Read RUN/model.yaml, refuse it when cell or URDF changed, rebuild the model."""
     run = Path(run)
     path = run / MODEL
-    doc = read_yaml(path, "calib/model", rerun=f"calib model {run} --cell CELL.yaml")
-    cell = load_cell(input_path(path, doc, "cell"))
+    doc = read_yaml(path, "calib/model", rerun=f"calib model {run} --cell CELL.yaml", check_inputs=False)
+    try:
+        cell_path = input_path(path, doc, "cell")
+    except (KeyError, TypeError):
+        raise CalibError(f"is not a model artifact; rerun `calib model {run} --cell CELL.yaml`", path) from None
+    check_header(path, doc, "calib/model", rerun=f"calib model {run} --cell {os.path.relpath(cell_path)}")
+    cell = load_cell(cell_path)
     urdf_path = input_path(path, doc, "urdf")
     urdf = parse_urdf(urdf_path.read_text(encoding="utf-8"), str(urdf_path))
     model = cell_model(cell, urdf)

@@ -45,15 +45,16 @@ def _logdet_chol(M: np.ndarray) -> np.ndarray:
 
 
 class LogDetState:
-    """A pose set with A^-1 and all candidates' G = J A^-1 J^T, updated by rank-k steps."""
+    """A pose set with its information inverse A^-1 and log det A, changed by rank-k updates."""
 
-    REFRESH = 40  # recompute from scratch after this many updates (round-off)
+    REFRESH = 40  # recompute A^-1 from scratch after this many updates (round-off)
+    CHUNK = 2048  # candidates per vectorised gain evaluation (bounds memory)
 
     def __init__(self, design: Design, members: np.ndarray, ridge: float = 0.0):
         self.d = design
         self.ridge = ridge
         self.member = np.zeros(design.n, dtype=bool)
-        self.member[members] = True
+        self.member[np.asarray(members, dtype=int)] = True
         self.refresh()
 
     def refresh(self) -> None:
@@ -63,40 +64,40 @@ class LogDetState:
             raise CalibError("the candidate poses cannot identify every identifiable parameter "
                              "(singular information matrix); sample wider joint ranges")
         self.logdet = float(ld)
-        self.Ainv = np.linalg.inv(A)
-        self.Ainv = (self.Ainv + self.Ainv.T) / 2
-        flat = self.d.blocks.reshape(-1, self.d.p)
-        k = self.d.blocks.shape[1]
-        H = (flat @ self.Ainv).reshape(self.d.n, k, self.d.p)
-        self.G = np.matmul(H, np.swapaxes(self.d.blocks, 1, 2))
+        Ainv = np.linalg.inv(A)
+        self.Ainv = (Ainv + Ainv.T) / 2
         self.updates = 0
 
-    def add_gains(self) -> np.ndarray:
-        """log det change of adding each candidate (members: -inf)."""
-        k = self.G.shape[1]
-        g = _logdet_chol(np.eye(k) + self.G)
-        g[self.member] = -np.inf
-        return g
+    def _blocks_G(self, idx: np.ndarray) -> np.ndarray:
+        """G = J A^-1 J^T of the candidates idx, (len, k, k)."""
+        Jb = self.d.blocks[idx]
+        H = (Jb.reshape(-1, self.d.p) @ self.Ainv).reshape(Jb.shape)
+        return np.matmul(H, np.swapaxes(Jb, 1, 2))
 
-    def remove_losses(self) -> tuple[np.ndarray, np.ndarray]:
-        """(member indices, log det change of removing each)."""
+    def gains(self, idx: np.ndarray) -> np.ndarray:
+        """Exact log det change of adding each candidate of idx: log det(I + G)."""
+        idx = np.asarray(idx, dtype=int)
+        k = self.d.blocks.shape[1]
+        out = np.empty(len(idx))
+        for s in range(0, len(idx), self.CHUNK):
+            out[s:s + self.CHUNK] = _logdet_chol(np.eye(k) + self._blocks_G(idx[s:s + self.CHUNK]))
+        return out
+
+    def losses(self) -> tuple[np.ndarray, np.ndarray]:
+        """(member indices, log det change of removing each: log det(I - G) <= 0)."""
         idx = np.flatnonzero(self.member)
-        k = self.G.shape[1]
-        return idx, _logdet_chol(np.eye(k) - self.G[idx])
+        k = self.d.blocks.shape[1]
+        return idx, _logdet_chol(np.eye(k) - self._blocks_G(idx))
 
     def _update(self, x: int, sign: float) -> None:
         Jx = self.d.blocks[x]  # (k, P)
-        k = Jx.shape[0]
         V = self.Ainv @ Jx.T  # (P, k)
-        C = np.eye(k) + sign * (Jx @ V)
+        C = np.eye(len(Jx)) + sign * (Jx @ V)
         s, ld = np.linalg.slogdet(C)
         if s <= 0:
             raise CalibError("removing a pose would make the information matrix singular")
         self.logdet += float(ld)
-        Cinv = np.linalg.inv(C)
-        self.Ainv = self.Ainv - sign * (V @ Cinv @ V.T)
-        U = (self.d.blocks.reshape(-1, self.d.p) @ V).reshape(self.d.n, k, k)  # J_y A^-1 J_x^T
-        self.G -= sign * np.matmul(np.matmul(U, Cinv), np.swapaxes(U, 1, 2))
+        self.Ainv = self.Ainv - sign * (V @ np.linalg.solve(C, V.T))
         self.member[x] = sign > 0
         self.updates += 1
         if self.updates >= self.REFRESH:
@@ -108,86 +109,40 @@ class LogDetState:
     def remove(self, x: int) -> None:
         self._update(x, -1.0)
 
-    def gains_of(self, idx: np.ndarray) -> np.ndarray:
-        """Exact log det gain of adding each of idx, from A^-1 alone (no G needed)."""
-        Jb = self.d.blocks[idx]
-        k = Jb.shape[1]
-        H = (Jb.reshape(-1, self.d.p) @ self.Ainv).reshape(len(idx), k, self.d.p)
-        return _logdet_chol(np.eye(k) + np.matmul(H, np.swapaxes(Jb, 1, 2)))
+    def exchange(self, pool: np.ndarray) -> bool:
+        """Add the best candidate of `pool`, then remove the member whose loss is least.
 
-    def exchange(self) -> bool:
-        """Add the best candidate, remove the member whose loss is least; False if that is the new one.
-
-        Losses after the add are computed for the members only; all candidates' G then gets one
-        rank-2k update for the net change (+x, -y).
+        Returns False (and leaves the set as it was) when that would not raise log det.
         """
-        k = self.G.shape[1]
-        x = int(np.argmax(self.add_gains()))
-        Jx = self.d.blocks[x]
-        V = self.Ainv @ Jx.T
-        C = np.eye(k) + Jx @ V
-        Cinv = np.linalg.inv(C)
-        S = np.append(np.flatnonzero(self.member), x)
-        US = (self.d.blocks[S].reshape(-1, self.d.p) @ V).reshape(len(S), k, k)
-        GS = self.G[S] - np.matmul(np.matmul(US, Cinv), np.swapaxes(US, 1, 2))
-        loss = _logdet_chol(np.eye(k) - GS)
-        y = int(S[int(np.argmax(loss))])
-        s1, ld1 = np.linalg.slogdet(C)
-        if y == x or ld1 + loss.max() <= 1e-10:
+        pool = pool[~self.member[pool]]
+        if not len(pool):
             return False
-        B = np.vstack([Jx, self.d.blocks[y]])  # (2k, P); A' = A + B^T diag(I, -I) B
-        sgn = np.concatenate([np.ones(k), -np.ones(k)])
-        W = self.Ainv @ B.T  # (P, 2k)
-        M = np.diag(sgn) + B @ W  # S^-1 + B A^-1 B^T (S^-1 = S)
-        self.logdet += float(ld1 + loss.max())
-        Minv = np.linalg.inv(M)
-        self.Ainv = self.Ainv - W @ Minv @ W.T
-        U = (self.d.blocks.reshape(-1, self.d.p) @ W).reshape(self.d.n, k, 2 * k)
-        self.G -= np.matmul(np.matmul(U, Minv), np.swapaxes(U, 1, 2))
-        self.member[x], self.member[y] = True, False
-        self.updates += 2
-        if self.updates >= self.REFRESH:
-            self.refresh()
+        g = self.gains(pool)
+        x = int(pool[int(np.argmax(g))])
+        self.add(x)
+        idx, loss = self.losses()
+        y = int(idx[int(np.argmax(loss))])
+        if y == x or g.max() + loss.max() <= 1e-10:
+            self.remove(x)
+            return False
+        self.remove(y)
         return True
 
-    def snapshot(self) -> tuple:
-        return self.member.copy(), self.Ainv.copy(), self.G.copy(), self.logdet, self.updates
 
-    def restore(self, snap: tuple) -> None:
-        m, Ai, G, ld, u = snap
-        self.member, self.Ainv, self.G, self.logdet, self.updates = m.copy(), Ai.copy(), G.copy(), ld, u
+def greedy_logdet(design: Design, count: int, rng: np.random.Generator, sample: int | None = None) -> LogDetState:
+    """Sequential D-optimal build: `count` times, add the candidate with the largest log det gain.
 
-
-def greedy_logdet(design: Design, count: int, batch: int = 64) -> LogDetState:
-    """Sequential D-optimal build: add the candidate with the largest log det gain, `count` times.
-
-    Lazy (exact): log det is submodular, so a candidate's last computed gain bounds its gain now;
-    only the best bounds are recomputed until the best fresh gain beats every other bound.
+    Each step scores a random subset of the candidates ("stochastic greedy"; its size N/count * ln 100
+    keeps within 1 % of plain greedy's guarantee in expectation), or all of them when N is small.
     Starts from a tiny ridge (so the first poses have a gain), dropped once the set is full.
     """
     ridge = 1e-6 * float(np.mean(np.sum(design.blocks ** 2, axis=(1, 2)))) / design.p
-    st = LogDetState.__new__(LogDetState)
-    st.d, st.ridge = design, ridge
-    st.member = np.zeros(design.n, dtype=bool)
-    st.Ainv = np.eye(design.p) / ridge
-    bound = st.gains_of(np.arange(design.n))
+    st = LogDetState(design, np.array([], dtype=int), ridge=ridge)
+    m = sample or max(512, int(np.ceil(design.n / count * np.log(100))))
     for _ in range(count):
-        while True:
-            top = np.argpartition(-bound, min(batch, design.n - 1))[:batch]
-            top = top[~st.member[top]]
-            fresh = st.gains_of(top)
-            bound[top] = fresh
-            best = int(top[int(np.argmax(fresh))])
-            rest = bound.copy()
-            rest[top] = -np.inf
-            rest[st.member] = -np.inf
-            if fresh.max() >= rest.max() - 1e-12:
-                break
-        Jx = design.blocks[best]
-        V = st.Ainv @ Jx.T
-        st.Ainv = st.Ainv - V @ np.linalg.solve(np.eye(len(Jx)) + Jx @ V, V.T)
-        st.member[best] = True
-        bound[best] = -np.inf
+        free = np.flatnonzero(~st.member)
+        pool = free if len(free) <= m else np.sort(rng.choice(free, size=m, replace=False))
+        st.add(int(pool[int(np.argmax(st.gains(pool)))]))
     st.ridge = 0.0
     st.refresh()
     return st
@@ -210,54 +165,41 @@ class RandomSearch(SearchMethod):
 
 
 class GreedyExchange(SearchMethod):
-    """DETMAX-style: a greedy D-optimal start, then excursions (add the best pose, remove the worst).
+    """DETMAX-style exchange from a greedy D-optimal start: add the best pose, remove the worst.
 
-    An excursion of size 1 that returns to the same set is followed by one of size 2; when that does
-    not improve either, the set is a local optimum and the search stops before the iteration cap.
-    For criteria other than O1, candidates to add are scored on a random subset of `sample` poses.
+    An iteration scores a random subset of `sample` candidates for the pose to add (all of them
+    when there are fewer); when that finds no improving exchange, the same step over every
+    candidate decides: no improvement there either means a local optimum, and the search stops
+    before the iteration cap. For criteria other than O1 the exchange runs on that criterion with
+    a random subset of candidates per step, starting from the O1 design.
     """
 
     name, description = "greedy", "greedy exchange (DETMAX): add best, remove worst"
 
-    def __init__(self, sample: int = 256):
+    def __init__(self, sample: int = 1024):
         self.sample = sample
 
     def select(self, design, count, crit, rng, iterations):
-        st = greedy_logdet(design, count)
+        st = greedy_logdet(design, count, rng)
         if isinstance(crit, O1):
-            return self._logdet(st, iterations)
+            return self._logdet(st, rng, iterations)
         return self._generic(design, np.flatnonzero(st.member), crit, rng, iterations)
 
-    def _logdet(self, st: LogDetState, iterations: int) -> SearchResult:
-        count = int(st.member.sum())
-        hist, it, evals = [], 0, st.d.n * count
-        size = 1
+    def _logdet(self, st: LogDetState, rng: np.random.Generator, iterations: int) -> SearchResult:
+        n = st.d.n
+        hist, evals, it = [], 0, 0
+        everyone = np.arange(n)
         while it < iterations:
             it += 1
-            evals += st.d.n + count
-            if size == 1:
-                if st.exchange():
-                    hist.append(0.5 * st.logdet)
-                    continue
-                size = 2
-                hist.append(0.5 * st.logdet)
-                continue
-            snap = st.snapshot()
-            before = st.logdet
-            for _ in range(size):
-                st.add(int(np.argmax(st.add_gains())))
-            for _ in range(size):
-                idx, loss = st.remove_losses()
-                st.remove(int(idx[np.argmax(loss)]))
-            if st.logdet <= before + 1e-10:
-                st.restore(snap)
-                if size == 2:
-                    hist.append(0.5 * st.logdet)
-                    break
-                size = 2
-            else:
-                size = 1
+            pool = everyone if n <= self.sample else rng.choice(n, size=self.sample, replace=False)
+            evals += len(pool)
+            ok = st.exchange(pool)
+            if not ok and len(pool) < n:
+                evals += n
+                ok = st.exchange(everyone)
             hist.append(0.5 * st.logdet)
+            if not ok:
+                break
         st.refresh()
         return SearchResult(np.flatnonzero(st.member), 0.5 * st.logdet, it, evals, hist)
 

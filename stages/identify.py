@@ -73,8 +73,12 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
     except ValueError as exc:
         raise CalibError(str(exc)) from None
     ident = set(ctx.identifiable)
+    # model.yaml's identifiable set holds for the full geometric model; with groups fixed or
+    # restricted, parameters it left out may carry what the fixed ones did (e.g. the offset of a
+    # parallel joint): then the rank analysis below decides among all selected parameters
+    restricted = bool(opts.fix or opts.free)
     candidates = [i for i, p in enumerate(model.parameters)
-                  if group_mask[i] and (i in ident if p.geometric else True)]
+                  if group_mask[i] and (i in ident or restricted if p.geometric else True)]
     Q, P = data.Q, data.P
     tau = None
     if "compliance" in terms:

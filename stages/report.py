@@ -85,7 +85,7 @@ def _finish(a: Artifact, path: Path, schema: str, run: Path) -> None:
         check_header(path, a.doc, schema, _rerun(a.stage, run))
         a.status = "ok"
     except CalibError as exc:
-        a.status, a.message = "stale", str(exc)
+        a.status, a.message = "stale", exc.detail
 
 
 def _load_yaml(run: Path, name: str, schema: str, stage: str) -> Artifact:
@@ -96,7 +96,7 @@ def _load_yaml(run: Path, name: str, schema: str, stage: str) -> Artifact:
     try:
         a.doc = read_yaml(path, schema, _rerun(stage, run), check_inputs=False)
     except CalibError as exc:
-        a.status, a.message = "unreadable", str(exc)
+        a.status, a.message = "unreadable", exc.detail
         return a
     _finish(a, path, schema, run)
     return a
@@ -333,7 +333,7 @@ def section_problems(p: Page) -> str:
     items = []
     for name, a in p.data.artifacts.items():
         if a.status in ("stale", "unreadable"):
-            items.append(f"<li><b>{e(name)}</b> {e(a.status)}: {e(a.message)}</li>")
+            items.append(f"<li><b>{e(name)}</b> {e(a.message)}</li>")
     ident = p.data.doc(IDENTIFIED)
     if ident:
         un = [q["name"] for q in ident.get("parameters", []) if q.get("status") == "unidentifiable"]
@@ -400,8 +400,11 @@ def _planning(p: Page) -> str:
         dropped_s = ", ".join(f"{k} {v}" for k, v in dropped.items()) if isinstance(dropped, dict) else str(dropped)
         out.append("<h3>Samples (calib sample)</h3>" + kv([
             ("sampled", c.get("sampled", "–")), ("kept", c.get("kept", "–")), ("dropped", dropped_s or "none"),
-            ("collision checked", (s.doc.get("collision") or {}).get("checked", "–")),
+            ("collision checked", {True: "yes", False: "no (no robot geometry)"}.get(
+                (s.doc.get("collision") or {}).get("checked"), "–")),
         ]))
+        if (p.run / REPORT / "samples.png").is_file():  # drawn by calib sample
+            out.append(figure("samples.png", "The samples drawn by calib sample (its figure).", "samples"))
     for name, label in ((SELECTION, "calibration"), (SELECTION_VERIFICATION, "verification")):
         a = d.artifacts[name]
         if a.doc is None:
@@ -693,7 +696,9 @@ def section_timing(p: Page, report_seconds: float) -> str:
         m = _measure_summary(d.artifacts[name])
         detail = ""
         if m and m.get("per_pose"):
-            detail = f"{m['rows']} rows, {m['per_pose']:.2f} s per pose (from the rows' times)"
+            per = m["per_pose"]
+            per_s = f"{per:.3g} s" if per >= 1 else f"{1e3 * per:.3g} ms"
+            detail = f"{m['rows']} rows, {per_s} per pose (from the rows' times)"
         add(f"measure ({s})", name, m.get("span") if m else None, detail)
     ident = d.doc(IDENTIFIED)
     add("identify", IDENTIFIED, ((ident or {}).get("timing") or {}).get("seconds"),

@@ -11,6 +11,7 @@ from calibcli.artifacts import write_yaml
 from calibcli.errors import CalibError
 from calibcli.calibrated import CalibratedRobot, load_calibrated
 from calibcli.measurements import MeasurementSet, load_measurements
+from calibcli.plots import plot_errors
 from calibcli.registration import register
 from calibcli.run import IDENTIFIED, MODEL, REPORT, VERIFICATION, RunContext, load_context, measurement_path
 from calibcli.se3 import inverse
@@ -27,31 +28,6 @@ def _stats(e: np.ndarray) -> dict[str, float]:
     v = e[np.isfinite(e)]
     return {"mean": float(v.mean()), "rms": float(np.sqrt(np.mean(v**2))), "max": float(v.max()),
             "median": float(np.median(v))}
-
-
-def plot_errors(path: Path, poses: list[str], nominal: np.ndarray, calibrated: np.ndarray) -> Path:
-    """Mean marker error per verification pose, nominal vs calibrated, log scale (the paper's Fig. 6)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    x = np.arange(1, len(poses) + 1)
-    fig, ax = plt.subplots(figsize=(9, 4), dpi=120)
-    ax.semilogy(x, 1e3 * np.nanmean(nominal, axis=1), "o-", ms=3, lw=1, label="nominal model (base registered)")
-    ax.semilogy(x, 1e3 * np.nanmean(calibrated, axis=1), "s-", ms=3, lw=1, label="calibrated model")
-    ax.set_xlabel("verification pose")
-    ax.set_ylabel("mean marker position error [mm]")
-    ax.set_title("Position error per verification pose")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
 
 
 def evaluate(ctx: RunContext, cal: CalibratedRobot, data: MeasurementSet, reregister: bool = False) -> dict:

@@ -80,7 +80,8 @@ def test_yaml_round_trip(tmp_path, inputs):
     assert list(doc)[:5] == HEADER_KEYS  # header first
     assert doc["schema"] == "calib/model" and doc["schema_version"] == 1
     assert doc["calib_version"] == __version__
-    assert doc["inputs"]["cell"] == {"path": "../cell.yaml", "sha256": sha256_file(inputs["cell"])}
+    assert doc["inputs"]["cell"] == {"path": "../cell.yaml", "sha256": artifacts.input_sha256("cell", inputs["cell"])}
+    assert doc["inputs"]["urdf"]["sha256"] == sha256_file(inputs["urdf"])
     assert doc["inputs"]["urdf"]["path"] == "../robot.urdf"
     assert doc["value"] == 1.5 and doc["count"] == 3 and doc["flag"] is True
     assert doc["array"] == [0.0, 1.0, 2.0] and doc["nested"] == {"path": str(tmp_path / "x"), "tuple": [1, 2]}
@@ -187,3 +188,13 @@ def test_unreadable_yaml_artifact(tmp_path, text, message):
 def test_missing_csv_artifact(tmp_path):
     with pytest.raises(CalibError, match="samples.csv: not found; run `calib sample` first"):
         read_csv(tmp_path / "samples.csv", "calib/samples", rerun="calib sample")
+
+
+def test_cell_hash_ignores_driver_settings_but_not_the_robot(tmp_path):
+    cell = tmp_path / "cell.yaml"
+    cell.write_text("robot: {urdf: r.urdf, base_link: b, tool_link: t}\nmarkers: {m1: [0, 0, 0.1]}\n")
+    before = artifacts.input_sha256("cell", cell)
+    cell.write_text(cell.read_text() + "measure: {rosbag: {joint_states: /joint_states}}\n")
+    assert artifacts.input_sha256("cell", cell) == before
+    cell.write_text(cell.read_text().replace("0.1", "0.2"))
+    assert artifacts.input_sha256("cell", cell) != before

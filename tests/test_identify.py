@@ -192,8 +192,21 @@ def test_free_offsets_cli(tmp_path):
     for p in doc["parameters"]:
         if p["group"] in ("translations", "rotations", "compliance", "backlash"):
             assert p["status"] == "fixed" and p["estimate"] == 0.0, p
-    n_off = sum(p["group"] == "offsets" and p["status"] == "estimated" for p in doc["parameters"])
-    assert 4 <= n_off <= 6  # UR10e: offsets of the first joint (and parallel-axis ones) fold into others
+    params = by_name(doc)
+    # every offset is estimated except the first (the base's rz carries it) and the last (the
+    # marker points carry it): also the elbow's and wrist 1's, parallel to the shoulder lift,
+    # which the full geometric model drops in favour of the placement translations
+    for j in ("shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint"):
+        assert params[f"{j}.rz"]["status"] == "estimated", params[f"{j}.rz"]
+    for j in ("shoulder_pan_joint", "wrist_3_joint"):
+        assert params[f"{j}.rz"]["status"] == "unidentifiable", params[f"{j}.rz"]
+    assert params["shoulder_pan_joint.rz"]["absorbed_by"] == ["base.rz"]
+    assert all(a.startswith("marker.") for a in params["wrist_3_joint.rz"]["absorbed_by"])
+    # the offsets found are the truth's offsets plus what the truth's other errors project on them
+    truth = load_truth(run)
+    ctx = load_context(run)
+    for j in ("shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint"):
+        assert abs(params[f"{j}.rz"]["estimate"] - truth.theta[ctx.model.index(f"{j}.rz")]) < 0.01
     # a model with only offsets cannot reach the noise floor on this truth
     assert doc["residuals"]["rms"] > 3 * NOISE
 
@@ -231,7 +244,10 @@ def test_compliance_recovered(tmp_path):
         if abs(true) > 10 * p["std_error"]:
             checked += 1
             assert p.get("flag") != "not significant"
-    assert checked >= 3  # shoulder lift, elbow and a wrist carry real load
+    assert checked >= 2  # shoulder lift and elbow carry real load
+    # no gravity torque about a vertical first axis nor about the last axis (tool centre on it)
+    for j in ("shoulder_pan_joint", "wrist_3_joint"):
+        assert params[f"compliance.{j}"]["status"] == "unidentifiable"
     assert prediction_error(run).mean() < 0.06e-3
     # the same data without the compliance term leaves a much larger residual
     ctx, data = load_data(run)
@@ -343,15 +359,17 @@ def test_text_in_measurement_number(measured):
     assert "'abc' is not a number" in msg and "row 5" in msg and "column q_elbow_joint" in msg
 
 
-def test_nan_joint_in_measurements(measured):
+@pytest.mark.parametrize("value, expect", [("nan", "'nan' is not a number"), ("", "joint value is missing")])
+def test_nan_or_blank_joint_in_measurements(measured, value, expect):
     def edit(b):
         cells = b[2].split(",")
-        cells[4] = "nan"
+        cells[4] = value
         b[2] = ",".join(cells)
         return b
     _edit_body(measured / "measurements" / "calibration.csv", edit)
     msg = _identify_fails(measured)
-    assert "c002" in msg and "q_shoulder_pan_joint" in msg
+    assert expect in msg and "q_shoulder_pan_joint" in msg
+    assert "row 2" in msg or "pose c002" in msg
 
 
 def test_missing_column_in_measurements(measured):

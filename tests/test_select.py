@@ -57,25 +57,31 @@ def test_lowrank_updates_track_the_exact_log_det():
     for step in range(60):
         if step % 2 == 0:
             x = int(rng.choice(np.flatnonzero(~st.member)))
-            gain = st.add_gains()[x]
+            gain = st.gains(np.array([x]))[0]
             before = st.logdet
             st.add(x)
             assert st.logdet - before == pytest.approx(gain, abs=1e-8)
         else:
-            idx, loss = st.remove_losses()
-            st.remove(int(idx[int(np.argmax(loss))]))
+            idx, loss = st.losses()
+            y = int(idx[int(np.argmax(loss))])
+            before = st.logdet
+            st.remove(y)
+            assert st.logdet - before == pytest.approx(loss.max(), abs=1e-8)
         exact = np.linalg.slogdet(d.info(np.flatnonzero(st.member)))[1]
         assert st.logdet == pytest.approx(exact, abs=1e-7)
-    G = np.einsum("nip,pq,njq->nij", d.blocks, np.linalg.inv(d.info(np.flatnonzero(st.member))), d.blocks)
-    assert np.allclose(st.G, G, atol=1e-8)
+        assert np.allclose(st.Ainv, np.linalg.inv(d.info(np.flatnonzero(st.member))), atol=1e-8)
+    members = st.member.copy()
     for _ in range(10):
-        st.exchange()
+        before = st.logdet
+        changed = st.exchange(np.arange(d.n))
         assert st.logdet == pytest.approx(np.linalg.slogdet(d.info(np.flatnonzero(st.member)))[1], abs=1e-7)
+        assert (st.logdet > before) if changed else (st.logdet == pytest.approx(before))
+        assert st.member.sum() == members.sum()
 
 
-def test_lazy_greedy_equals_plain_greedy():
+def test_greedy_build_equals_plain_greedy():
     d = toy_design(n=120)
-    st = greedy_logdet(d, 15)
+    st = greedy_logdet(d, 15, np.random.default_rng(0))  # 120 candidates: every step scores all
     ridge = 1e-6 * float(np.mean(np.sum(d.blocks ** 2, axis=(1, 2)))) / d.p
     chosen = []
     for _ in range(15):
@@ -84,6 +90,14 @@ def test_lazy_greedy_equals_plain_greedy():
                  for i in range(d.n)]
         chosen.append(int(np.argmax(gains)))
     assert sorted(chosen) == list(np.flatnonzero(st.member))
+
+
+def test_exchange_ends_at_a_local_optimum():
+    d = toy_design(n=250)
+    res = GreedyExchange(sample=64).select(d, 20, O1(), np.random.default_rng(0), 1000)
+    assert res.iterations < 1000  # stopped by convergence, not by the cap
+    st = LogDetState(d, res.indices)
+    assert not st.exchange(np.arange(d.n))
 
 
 @pytest.mark.parametrize("name", sorted(METHODS))
@@ -103,7 +117,7 @@ def test_methods_pick_distinct_poses_deterministically(name):
 def test_exchange_improves_on_greedy_and_random():
     d = toy_design(n=400)
     crit = O1()
-    build = greedy_logdet(d, 30)
+    build = greedy_logdet(d, 30, np.random.default_rng(0))
     res = GreedyExchange().select(d, 30, crit, np.random.default_rng(0), 150)
     assert res.score >= 0.5 * build.logdet - 1e-9
     assert res.score > random_baseline(d, 30, crit, 0)["max"]

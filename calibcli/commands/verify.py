@@ -27,3 +27,6 @@ def command(
     typer.echo(f"improvement: {d['improvement_percent']:.1f} % (mean error, as in the source paper's Table I)")
     if res.plot:
         typer.echo(f"plot: {res.plot}")
+    from stages.report import run_report  # the run's report page, now with the verification
+
+    typer.echo(f"report: {run_report(run, plots=plot).path}")

@@ -37,14 +37,28 @@ def check_joint_values(Q: np.ndarray, ctx, path: Path, rows: list[str], columns:
             continue
         i = bad[0]
         v = Q[i, j]
-        if m.joint_types[j] == "revolute" and np.all(np.abs(Q[:, j]) <= 360.0) and \
+        units = 2 * len(bad) > len(Q)  # other units: most of the column is out of range, not a few values
+        if units and m.joint_types[j] == "revolute" and np.all(np.abs(Q[:, j]) <= 360.0) and \
                 np.all((np.radians(Q[:, j]) >= lo - tol) & (np.radians(Q[:, j]) <= hi + tol)):
             hint = "it looks like degrees: give radians"
-        elif m.joint_types[j] == "prismatic" and np.all(Q[:, j] / 1000.0 <= hi + tol):
+        elif units and m.joint_types[j] == "prismatic" and np.all(Q[:, j] / 1000.0 <= hi + tol):
             hint = "it looks like millimetres: give metres"
         else:
             hint = f"outside the joint range [{lo:.6g}, {hi:.6g}]; check the column or the cell's joint range"
-        raise CalibError(f"value {v:.6g} is {hint}", path, f"row {rows[i]}, column {columns[j]}")
+        raise CalibError(f"value {v:.6g}: {hint}", path, f"row {rows[i]}, column {columns[j]}")
+
+
+def _short_row(path: Path, width: int) -> tuple[int, int] | None:
+    """(line number, field count) of the first non-blank row with fewer fields than the header."""
+    import csv
+
+    with open(path, newline="", encoding="utf-8") as f:
+        reader = csv.reader(f)
+        next(reader, None)
+        for fields in reader:
+            if fields and len(fields) < width:
+                return reader.line_num, len(fields)
+    return None
 
 
 class CsvDriver(Driver):
@@ -87,6 +101,11 @@ class CsvDriver(Driver):
             frame = pd.read_csv(self.path, comment=None, skip_blank_lines=True)
         except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
             raise CalibError(f"cannot be read as CSV ({str(exc).strip().splitlines()[-1]})", self.path) from None
+        short = _short_row(self.path, len(frame.columns))
+        if short is not None:
+            line, n = short
+            raise CalibError(f"this row ends after {n} of the {len(frame.columns)} columns (is the file cut off?)",
+                             self.path, f"row {line}, column {frame.columns[n]}")
         m = self.ctx.model
         jmap = self.map.get("joints", {})
         mmap = self.map.get("markers", {})
@@ -137,8 +156,9 @@ class CsvDriver(Driver):
         partial = np.isnan(P).any(axis=2) & ~np.isnan(P).all(axis=2)
         if partial.any():
             i, k = np.argwhere(partial)[0]
+            col = next(c for c, v in zip(mcols[k], P[i, k]) if np.isnan(v))
             raise CalibError(f"marker {m.marker_names[k]} has some coordinates blank; leave all three blank "
-                             "when it was not seen", self.path, f"row {row_names[i]}")
+                             "when it was not seen", self.path, f"row {row_names[i]}, column {col}")
         lost = np.isnan(P[..., 0]).all(axis=1)
         if lost.any():
             i = int(np.argmax(lost))

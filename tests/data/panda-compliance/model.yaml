@@ -1,9 +1,9 @@
 schema: calib/model
 schema_version: 1
 calib_version: 0.1.0
-created: '2026-12-13T15:34:41+00:00'
+created: '2026-12-13T15:42:43+00:00'
 inputs:
-  cell: {path: ../../../example_cell/panda/cell.yaml, sha256: 8761b8b7e7932ed936d4811726955b764c147e1554049d606ec20fabf09bb9c6}
+  cell: {path: ../../../example_cell/panda/cell.yaml, sha256: a21b848825b3c9feec02379649febb9f4635bf7135be80e0a696515ef5e63806}
   urdf: {path: ../../../example_cell/panda/panda.urdf, sha256: 8edfb44c650b20042cde0556e9fd19da3467bb6433ea67816d36cc89c1b03bde}
 cell: {name: panda-cell}
 robot:

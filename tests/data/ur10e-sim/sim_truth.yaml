@@ -1,9 +1,9 @@
 schema: calib/truth
 schema_version: 1
 calib_version: 0.1.0
-created: '2026-12-13T15:34:22+00:00'
+created: '2026-12-13T15:42:38+00:00'
 inputs:
-  model: {path: model.yaml, sha256: 5c039a37187505d4c983076356607908b0f320c0f88601fdc93f3b1c82cd0b8c}
+  model: {path: model.yaml, sha256: 422516f55fc9ccb705fa40885a98d9434591a58162cd680f3826c48321026e2e}
 settings: {seed: 11, placement_translation: 0.001, placement_rotation: 0.0015, marker: 0.0005, compliance: 0.0, backlash: 0.0}
 tracker_to_base:
 - [-0.921646935752938, 0.388029542454205, -0.0, -0.45357478430392306]

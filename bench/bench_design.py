@@ -1,0 +1,165 @@
+"""Measurement design benchmarks: `calib sample` / `calib select` on the example cells (issue #4).
+
+Rows: sampling time (UR10e 5^6, Panda 5^7, with obstacles), selection time (greedy exchange,
+150 iterations, 90 poses from the UR10e samples), O1 against a random draw of the same size,
+travel saved by ordering, and, through the `calib` CLI with the simulated driver, the verification
+error of selected vs random poses averaged over seeds ("n/a" while measure/identify are not built).
+
+Run alone: `python bench/bench_design.py [--seeds N]`; `bench/run_all.py` collects `rows()`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from common import ROOT, Row, calib  # noqa: E402
+
+EXAMPLES = ROOT / "example_cell"
+NOT_BUILT = 2  # exit code of a command that is not built yet
+
+
+def _model(cell: Path, run: Path) -> None:
+    from stages.model import run_model
+
+    run_model(run, cell)
+
+
+def _cell(name: str, tmp: Path) -> Path:
+    """A private copy of an example cell folder (the bench must not see it change mid-run)."""
+    import shutil
+
+    dst = tmp / "cells" / name
+    if not dst.exists() and (EXAMPLES / name).is_dir():
+        shutil.copytree(EXAMPLES / name, dst)
+    return dst / "cell.yaml"
+
+
+def sampling(tmp: Path) -> tuple[list[Row], Path | None]:
+    """Time `calib sample` (in process: the stage's sampling work) on both example cells."""
+    from stages.sample import run_sample
+
+    rows, ur_run = [], None
+    for name, grid, limit in (("ur10e", "5^6", 5.0), ("panda", "5^7", 30.0)):
+        cell = _cell(name, tmp)
+        if not cell.is_file():
+            rows.append(Row("sample", f"{name} {grid} sampling (s)", "n/a (no example cell)", f"< {limit:g}", None))
+            continue
+        run = tmp / name
+        _model(cell, run)
+        t0 = time.perf_counter()
+        res = run_sample(run, per_joint=5, plot=False)
+        wall = time.perf_counter() - t0
+        work = res.timing["sampling_s"]
+        rows.append(Row("sample", f"{name} {grid} sampling work (s) ({res.kept}/{res.sampled} kept)",
+                        f"{work:.2f}", f"< {limit:g}", work < limit))
+        rows.append(Row("sample", f"{name} whole stage incl. model load (s)", f"{wall:.2f}", "-", None))
+        if name == "ur10e":
+            ur_run = run
+    return rows, ur_run
+
+
+def selection(run: Path) -> list[Row]:
+    """Greedy exchange, 150 iterations, 90 poses: time, O1 gain over random, travel saved."""
+    from stages.select import run_select
+
+    t0 = time.perf_counter()
+    res = run_select(run, count=90, method_name="greedy", iterations=150, seed=0)
+    wall = time.perf_counter() - t0
+    gain = res.value - res.random_value  # log O1 - log O1(random)
+    saved = 1 - res.travel_after / res.travel_before
+    return [
+        Row("select", "ur10e greedy, 150 it, 90 poses (s)", f"{wall:.2f}", "< 10", wall < 10),
+        Row("select", "O1 selected / O1 random draw", f"{math.exp(gain):.1f}x", ">= 10x", gain >= math.log(10)),
+        Row("select", "log det(J^T J) selected - random", f"{2 * gain:.2f}", f">= log 10 = {math.log(10):.2f}",
+            2 * gain >= math.log(10)),
+        Row("select", "travel saved by ordering", f"{100 * saved:.0f} %", ">= 30 %", saved >= 0.30),
+    ]
+
+
+def _truth_error(run: Path) -> float:
+    """Mean distance between calibrated and true (noise-free) markers at the verification poses."""
+    from bench_core import _truth_error as truth_error  # the identify benchmarks' measure of accuracy
+
+    return truth_error(run)
+
+
+def _verification_error(run: Path) -> float:
+    import yaml
+
+    doc = yaml.safe_load((run / "verification.yaml").read_text())
+    return float(doc["calibrated"]["rms"])
+
+
+def identify_comparison(cell: Path, tmp: Path, seeds: int) -> list[Row]:
+    """Selected vs random poses of the same count: verification RMS after identification, per seed."""
+    label = "verification RMS, selected vs random (mm)"
+    errors: dict[str, list[float]] = {"greedy": [], "random": []}
+    truth: dict[str, list[float]] = {"greedy": [], "random": []}
+    for seed in range(seeds):
+        for design in errors:
+            run = tmp / f"cmp_{design}_{seed}"
+            calib("model", run, "--cell", cell)
+            calib("sample", run, "--no-plot")
+            extra = ["--iterations", "1"] if design == "random" else []
+            calib("select", run, "--method", design, "--seed", seed, *extra)
+            poses = tmp / f"verify_{seed}.csv"
+            if not poses.exists():  # the same verification poses for both designs
+                from calibcli.artifacts import read_csv
+
+                _, frame = read_csv(run / "samples.csv", "calib/samples", "calib sample")
+                pick = np.random.default_rng([seed, 17]).choice(len(frame), size=30, replace=False)
+                frame.iloc[np.sort(pick), 1:].to_csv(poses, index=False)
+            calib("select", run, "--set", "verification", "--poses", poses)
+            for args in (["measure", run, "--driver", "sim", "--seed", seed],
+                         ["measure", run, "--driver", "sim", "--set", "verification", "--seed", seed],
+                         ["identify", run], ["verify", run]):
+                out = calib(*args, check=False)
+                if out.returncode == NOT_BUILT:
+                    return [Row("identify", label, f"n/a (needs {args[0]})", "selected < random", None)]
+                if out.returncode != 0:
+                    raise RuntimeError(f"calib {' '.join(map(str, args))}: {out.stderr.strip()}")
+            errors[design].append(_verification_error(run))
+            truth[design].append(_truth_error(run))
+    sel, rnd = float(np.mean(errors["greedy"])), float(np.mean(errors["random"]))
+    tsel, trnd = float(np.mean(truth["greedy"])), float(np.mean(truth["random"]))
+    return [Row("identify", f"{label}, mean of {seeds} seeds", f"{1e3 * sel:.4f} vs {1e3 * rnd:.4f}",
+                "selected < random", sel < rnd),
+            Row("identify", f"error vs sim truth (no noise), selected vs random (mm)", f"{1e3 * tsel:.4f} vs {1e3 * trnd:.4f}",
+                "selected < random", tsel < trnd)]
+
+
+def rows(seeds: int = 3) -> list[Row]:
+    with tempfile.TemporaryDirectory(prefix="calib-bench-design-") as d:
+        tmp = Path(d)
+        out, ur_run = sampling(tmp)
+        if ur_run is None:
+            return out
+        out += selection(ur_run)
+        out += identify_comparison(_cell("ur10e", tmp), tmp, seeds)
+        return out
+
+
+def main() -> int:
+    from run_all import print_rows
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=3, help="seeds for the identify comparison")
+    args = parser.parse_args()
+    t0 = time.time()
+    print_rows(rows(args.seeds))
+    print(f"bench_design took {time.time() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
