@@ -39,9 +39,16 @@ class SearchMethod(ABC):
 
 
 def _logdet_chol(M: np.ndarray) -> np.ndarray:
-    """log det of a batch of symmetric positive definite matrices (-inf where not positive definite)."""
-    sign, ld = np.linalg.slogdet(M)
-    return np.where(sign > 0, ld, -np.inf)
+    """log det of a batch of symmetric positive definite matrices (-inf where not positive definite).
+
+    Cholesky is about twice as fast as LU; a batch with a non-definite matrix falls back to slogdet.
+    """
+    try:
+        L = np.linalg.cholesky(M)
+        return 2.0 * np.log(np.diagonal(L, axis1=-2, axis2=-1)).sum(-1)
+    except np.linalg.LinAlgError:
+        sign, ld = np.linalg.slogdet(M)
+        return np.where(sign > 0, ld, -np.inf)
 
 
 class LogDetState:
@@ -168,16 +175,16 @@ class GreedyExchange(SearchMethod):
     """DETMAX-style exchange from a greedy D-optimal start: add the best pose, remove the worst.
 
     An iteration scores a random subset of `sample` candidates for the pose to add (all of them
-    when there are fewer); when that finds no improving exchange, the same step over every
-    candidate decides: no improvement there either means a local optimum, and the search stops
-    before the iteration cap. For criteria other than O1 the exchange runs on that criterion with
+    when there are fewer); after `patience` subsets in a row without an improving exchange, the
+    same step over every candidate decides: no improvement there either means a local optimum,
+    and the search stops before the iteration cap. For criteria other than O1 the exchange runs on that criterion with
     a random subset of candidates per step, starting from the O1 design.
     """
 
     name, description = "greedy", "greedy exchange (DETMAX): add best, remove worst"
 
-    def __init__(self, sample: int = 1024):
-        self.sample = sample
+    def __init__(self, sample: int = 512, patience: int = 3):
+        self.sample, self.patience = sample, patience
 
     def select(self, design, count, crit, rng, iterations):
         st = greedy_logdet(design, count, rng)
@@ -189,16 +196,19 @@ class GreedyExchange(SearchMethod):
         n = st.d.n
         hist, evals, it = [], 0, 0
         everyone = np.arange(n)
+        misses = 0
         while it < iterations:
             it += 1
             pool = everyone if n <= self.sample else rng.choice(n, size=self.sample, replace=False)
             evals += len(pool)
             ok = st.exchange(pool)
-            if not ok and len(pool) < n:
+            misses = 0 if ok else misses + 1
+            if not ok and len(pool) < n and misses >= self.patience:
                 evals += n
                 ok = st.exchange(everyone)
+                misses = 0
             hist.append(0.5 * st.logdet)
-            if not ok:
+            if not ok and (len(pool) == n or misses == 0):
                 break
         st.refresh()
         return SearchResult(np.flatnonzero(st.member), 0.5 * st.logdet, it, evals, hist)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -68,6 +69,7 @@ def evaluate(ctx: RunContext, cal: CalibratedRobot, data: MeasurementSet, reregi
 
 def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> VerifyResult:
     """Compare nominal and calibrated predictions with the verification measurements."""
+    t0 = time.perf_counter()
     ctx = load_context(run)
     cal = load_calibrated(ctx)
     vpath = measurement_path(run, "verification")
@@ -81,6 +83,7 @@ def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> Verify
     png = plot_errors(run / REPORT / "verification.png", data.poses, e_nom, e_cal) if plot else None
     if png is not None:
         doc["plot"] = str(png.relative_to(run))
+    doc["timing"] = {"seconds": round(time.perf_counter() - t0, 4)}
     path = write_yaml(run / VERIFICATION, "calib/verification", doc,
                       {"model": run / MODEL, "identified": run / IDENTIFIED, "measurements": vpath})
     return VerifyResult(path, doc, png)

@@ -11,7 +11,7 @@ import yaml
 from typer.testing import CliRunner
 
 from calibcli.app import COMMANDS, app
-from calibcli.artifacts import sha256_file
+from calibcli.artifacts import input_sha256, sha256_file
 from calibcli.errors import CalibError
 from calibcli.run import load_context
 from calibcli.schemas import SCHEMA_DIR, validate
@@ -56,7 +56,7 @@ def test_model_small_arm(runner, tmp_path, small_cell):
     assert list(doc)[:5] == HEADER
     assert doc["schema"] == "calib/model" and doc["schema_version"] == 1
     assert isinstance(doc["calib_version"], str) and isinstance(doc["created"], str)
-    assert doc["inputs"]["cell"] == {"path": "../cell.yaml", "sha256": sha256_file(small_cell)}
+    assert doc["inputs"]["cell"] == {"path": "../cell.yaml", "sha256": input_sha256("cell", small_cell)}
     assert doc["inputs"]["urdf"] == {"path": "../robot.urdf", "sha256": sha256_file(tmp_path / "robot.urdf")}
     assert doc["robot"]["chain"] == ["j1", "j2", "j3", "j4", "tool_joint"]
     assert [j["name"] for j in doc["joints"]] == ["j1", "j2", "j3", "j4"]
@@ -171,7 +171,10 @@ def test_stale_after_editing_the_cell(runner, tmp_path, small_cell):
     ctx = load_context(run)
     assert ctx.model.n_joints == 4 and len(ctx.identifiable) == ctx.doc["identifiability"]["rank"]
     assert ctx.nominal_markers().shape == (4, 3)
-    small_cell.write_text(small_cell.read_text() + "# a comment is an edit too\n")
+    small_cell.write_text(small_cell.read_text() + "# a comment changes nothing the model is made from\n"
+                          + "measure: {exec: {timeout: 5}}  # nor do driver settings\n")
+    load_context(run)
+    small_cell.write_text(small_cell.read_text() + "gravity: [0.0, 0.0, -9.8]\n")
     with pytest.raises(CalibError) as err:
         load_context(run)
     message = str(err.value)

@@ -123,16 +123,12 @@ def test_outliers_are_rejected(tmp_path):
     # the recorded error of a rejected reading is its final residual: large for the glitches
     assert all(r["error"] > 3e-3 for r in doc["rejected_readings"] if (r["pose"], r["marker"]) in glitches)
     assert prediction_error(run).mean() < 0.06e-3
-
-
-def test_outliers_kept_without_rejection(tmp_path):
-    """--reject-sigma 0 keeps every reading: the glitches then spoil the fit."""
-    run = sim_run(tmp_path / "run", poses=80, outliers=0.02)
-    identify(run, reject_sigma=0)
-    doc = identified_doc(run)
-    assert doc["rejected_readings"] == [] and doc["data"]["rejected"] == 0
-    assert doc["residuals"]["max"] > 3e-3
-    assert prediction_error(run).mean() > 0.06e-3
+    # --reject-sigma 0 keeps every reading: the glitches then spoil the fit
+    ctx, data = load_data(run)
+    kept = identify_data(ctx, data, IdentifyOptions(reject_sigma=0)).doc
+    assert kept["rejected_readings"] == [] and kept["data"]["rejected"] == 0
+    assert kept["residuals"]["max"] > 3e-3
+    assert kept["residuals"]["rms"] > 3 * doc["residuals"]["rms"]
 
 
 def test_dropouts_are_skipped(tmp_path):

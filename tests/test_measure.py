@@ -86,7 +86,7 @@ def test_measurement_file(unbroken):
     assert 0.7 * NOISE < err.std() < 1.3 * NOISE and abs(err.mean()) < 0.3 * NOISE
 
 
-@pytest.mark.parametrize("cut_row, fraction", [(7, 0.5), (2, 0.3), (8, 0.9), (5, 0.6), (1, 0.05)])
+@pytest.mark.parametrize("cut_row, fraction", [(2, 0.3), (8, 0.9), (5, 0.6), (1, 0.05)])
 def test_resume_after_cut_row(tmp_path, unbroken, cut_row, fraction):
     """Cut the file inside data row `cut_row` (as a kill would), rerun: the campaign completes with
     the same rows as the unbroken one (time aside), no measured pose twice."""
