@@ -64,8 +64,9 @@ class Solver(ABC):
             r_new, J_new = evaluate(x_new)
             cost_new = 0.5 * float(r_new @ r_new)
             if not np.isfinite(cost_new) or cost_new > cost:
-                if np.isfinite(cost_new) and cost_new - cost <= ROUNDING * history[0]:
-                    reason = "converged"  # no lower cost to find within rounding: at the minimum
+                rise = cost_new - cost
+                if np.isfinite(cost_new) and (rise <= self.tol * cost or rise <= ROUNDING * history[0]):
+                    reason = "converged"  # the cost moves by less than tol (or rounding) either way
                     break
                 if self.rejected():
                     continue

@@ -92,8 +92,10 @@ def test_bare_joint_names_default_ids(tmp_path, geometric):
 def test_geometric_model_ignores_row_order(tmp_path, geometric):
     ctx = load_context(geometric)
     Q = random_poses(ctx, 8, seed=5)
-    _, a = predict(geometric, joints_file(tmp_path / "a.csv", ctx, Q, poses=list("abcdefgh")), tmp_path / "a_out.csv")
-    _, b = predict(geometric, joints_file(tmp_path / "b.csv", ctx, Q[::-1], poses=list("hgfedcba")), tmp_path / "b_out.csv")
+    fa = joints_file(tmp_path / "a.csv", ctx, Q, poses=list("abcdefgh"))
+    fb = joints_file(tmp_path / "b.csv", ctx, Q[::-1], poses=list("hgfedcba"))
+    _, a = predict(geometric, fa, tmp_path / "a_out.csv")
+    _, b = predict(geometric, fb, tmp_path / "b_out.csv")
     b = b.set_index("pose").loc[list("abcdefgh")].reset_index()
     pd.testing.assert_frame_equal(a, b)
 

@@ -13,6 +13,7 @@ from calibcli.artifacts import read_csv, split_csv_header
 from calibcli.collision import build_scene, pair_hits
 from calibcli.errors import CalibError
 from calibcli.run import load_context
+from calibcli.schemas import validate
 from design_fixtures import make_run
 from stages.sample import run_sample
 
@@ -52,6 +53,7 @@ def test_grid_ids_columns_and_counts(sampled):
     assert header["sampling"]["per_joint"] == {"j1": 5, "j2": 5, "j3": 5}
     assert {e["reason"] for e in header["collision"]["excluded"]} >= {"adjacent", "fixed"}
     assert set(header["timing"]) >= {"collision_s", "sampling_s"}
+    validate(header, "samples", run / "samples.csv")  # the header matches schemas/samples.schema.json
 
 
 def test_kept_samples_are_collision_free(sampled):

@@ -14,6 +14,7 @@ from calibcli.observability import CRITERIA, O1, Design, criterion, make_design
 from calibcli.search import METHODS, GreedyExchange, LogDetState, greedy_logdet, method, random_baseline
 from calibcli.travel import approach_poses, nearest_neighbour, order_poses, path_length, distances, travel
 from calibcli.run import load_context
+from calibcli.schemas import validate
 from design_fixtures import make_run
 from stages.sample import run_sample
 from stages.select import run_select
@@ -184,6 +185,7 @@ def test_select_writes_ordered_selection(sampled):
     assert header["travel"]["ordered"] < header["travel"]["unordered"]
     assert header["travel"]["ordered"] == pytest.approx(travel(frame[["q_j1", "q_j2", "q_j3"]].to_numpy()))
     assert header["iterations"]["cap"] == 150 and header["seed"] == 1
+    validate(header, "selection", run / "selection.csv")
     first = frame.copy()
     run_select(run, iterations=150, seed=1)
     assert read_csv(run / "selection.csv", "calib/selection", "x")[1].equals(first)
@@ -208,6 +210,8 @@ def test_select_with_approach_and_verification(sampled, tmp_path):
     res = run_select(run, set_name="verification", count=15, seed=3)
     vh, vf = read_csv(run / "selection-verification.csv", "calib/selection", "calib select")
     assert res.count == 15 and vf["pose"].iloc[0] == "v001" and vh["set"] == "verification"
+    validate(vh, "selection", run / "selection-verification.csv")
+    validate(header, "selection", run / "selection.csv")
     assert not calib_ids & set(vf["sample"])
     poses = tmp_path / "poses.csv"
     _, samples = read_csv(run / "samples.csv", "calib/samples", "calib sample")
