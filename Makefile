@@ -46,6 +46,7 @@ regression-update: $(STAMP)
 # all-runs picks up, next to each cell.yaml, calibration.csv / verification.csv / map.yaml and
 # identify.args (extra `calib identify` options) when they exist.
 CELLS_DIR ?= example_cell
+RUNS ?= runs
 IDENTIFY_ARGS ?=
 ARGS_FILE ?=
 SIM_ARGS ?=
@@ -53,40 +54,40 @@ CELL_FILES := $(wildcard $(CELLS_DIR)/*/cell.yaml)
 RUN_NAMES := $(patsubst $(CELLS_DIR)/%/cell.yaml,%,$(CELL_FILES))
 MAPARG = $(if $(MAP),--map $(MAP))
 
-runs/%/model.yaml: $(CELL) | $(STAMP)
-	$(if $(CELL),,$(error give CELL=path/to/cell.yaml for runs/$*))
-	$(CALIB) model runs/$* --cell $(CELL)
+$(RUNS)/%/model.yaml: $(CELL) | $(STAMP)
+	$(if $(CELL),,$(error give CELL=path/to/cell.yaml for $(RUNS)/$*))
+	$(CALIB) model $(RUNS)/$* --cell $(CELL)
 
-runs/%/samples.csv: runs/%/model.yaml
-	$(CALIB) sample runs/$*
+$(RUNS)/%/samples.csv: $(RUNS)/%/model.yaml
+	$(CALIB) sample $(RUNS)/$*
 
-runs/%/selection.csv: runs/%/samples.csv
-	$(CALIB) select runs/$*
+$(RUNS)/%/selection.csv: $(RUNS)/%/samples.csv
+	$(CALIB) select $(RUNS)/$*
 
-runs/%/selection-verification.csv: runs/%/selection.csv
-	$(CALIB) select runs/$* --set verification
+$(RUNS)/%/selection-verification.csv: $(RUNS)/%/selection.csv
+	$(CALIB) select $(RUNS)/$* --set verification
 
-runs/%/measurements/calibration.csv: runs/%/model.yaml $(if $(DATA),$(DATA),runs/%/selection.csv)
-	$(if $(DATA),$(CALIB) measure runs/$* --driver csv --file $(DATA) $(MAPARG),$(CALIB) measure runs/$* --driver sim --restart $(SIM_ARGS))
+$(RUNS)/%/measurements/calibration.csv: $(RUNS)/%/model.yaml $(if $(DATA),$(DATA),$(RUNS)/%/selection.csv)
+	$(if $(DATA),$(CALIB) measure $(RUNS)/$* --driver csv --file $(DATA) $(MAPARG),$(CALIB) measure $(RUNS)/$* --driver sim --restart $(SIM_ARGS))
 
-runs/%/measurements/verification.csv: runs/%/model.yaml $(if $(VDATA),$(VDATA),runs/%/selection-verification.csv)
-	$(if $(VDATA),$(CALIB) measure runs/$* --driver csv --set verification --file $(VDATA) $(MAPARG),$(CALIB) measure runs/$* --driver sim --set verification --restart $(SIM_ARGS))
+$(RUNS)/%/measurements/verification.csv: $(RUNS)/%/model.yaml $(if $(VDATA),$(VDATA),$(RUNS)/%/selection-verification.csv)
+	$(if $(VDATA),$(CALIB) measure $(RUNS)/$* --driver csv --set verification --file $(VDATA) $(MAPARG),$(CALIB) measure $(RUNS)/$* --driver sim --set verification --restart $(SIM_ARGS))
 
-runs/%/identified.yaml: runs/%/measurements/calibration.csv $(ARGS_FILE)
-	$(CALIB) identify runs/$* $(IDENTIFY_ARGS)
+$(RUNS)/%/identified.yaml: $(RUNS)/%/measurements/calibration.csv $(ARGS_FILE)
+	$(CALIB) identify $(RUNS)/$* $(IDENTIFY_ARGS)
 
-runs/%/verification.yaml: runs/%/identified.yaml runs/%/measurements/verification.csv
-	$(CALIB) verify runs/$*
+$(RUNS)/%/verification.yaml: $(RUNS)/%/identified.yaml $(RUNS)/%/measurements/verification.csv
+	$(CALIB) verify $(RUNS)/$*
 
-runs/%/calibrated.urdf: runs/%/identified.yaml runs/%/verification.yaml
-	$(CALIB) export-urdf runs/$*
+$(RUNS)/%/calibrated.urdf: $(RUNS)/%/identified.yaml $(RUNS)/%/verification.yaml
+	$(CALIB) export-urdf $(RUNS)/$*
 
 .SECONDARY:  # keep the intermediate artifacts
 
 all-runs: $(addprefix batch-,$(RUN_NAMES))
 
 batch-%: | $(STAMP)
-	$(MAKE) --no-print-directory runs/$*/calibrated.urdf CELL=$(CELLS_DIR)/$*/cell.yaml \
+	$(MAKE) --no-print-directory $(RUNS)/$*/calibrated.urdf CELL=$(CELLS_DIR)/$*/cell.yaml \
 	  $(if $(wildcard $(CELLS_DIR)/$*/calibration.csv),DATA=$(CELLS_DIR)/$*/calibration.csv) \
 	  $(if $(wildcard $(CELLS_DIR)/$*/verification.csv),VDATA=$(CELLS_DIR)/$*/verification.csv) \
 	  $(if $(wildcard $(CELLS_DIR)/$*/map.yaml),MAP=$(CELLS_DIR)/$*/map.yaml) \

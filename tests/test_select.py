@@ -10,7 +10,7 @@ import pytest
 
 from calibcli.artifacts import read_csv
 from calibcli.errors import CalibError
-from calibcli.observability import CRITERIA, O1, Design, criterion, make_design
+from calibcli.observability import O1, Design, criterion, make_design
 from calibcli.search import METHODS, GreedyExchange, LogDetState, greedy_logdet, method, random_baseline
 from calibcli.travel import approach_poses, nearest_neighbour, order_poses, path_length, distances, travel
 from calibcli.run import load_context
