@@ -1,9 +1,14 @@
 """Pose selection: pick `count` of the candidate poses maximising an observability criterion.
 
 Every method implements `SearchMethod.select`; add one by subclassing and listing it in METHODS.
-For O1 the exchange method keeps A^-1 and every candidate's k x k block G = J_x A^-1 J_x^T up to
-date with low-rank (Woodbury) updates, so one add or remove costs O(N k^2 P) instead of a fresh
-determinant per candidate: log det(A + J_x^T J_x) = log det A + log det(I + G_x).
+
+For O1 everything is a rank-k determinant update (k rows per pose): with A = J^T J of the current
+set, adding pose x changes log det A by log det(I + G_x), G_x = J_x A^-1 J_x^T (k x k), removing it
+by log det(I - G_x). Scoring every candidate exactly costs N k P^2; the searches instead rank all
+candidates by a cheap, exact upper bound and score exactly only those whose bound can still win:
+with t_x = tr G_x = <A^-1, J_x^T J_x> (one matrix-vector product against the candidates' packed
+J_x^T J_x, precomputed once per design) and concavity of log, log det(I + G_x) <= k log(1 + t_x / k).
+So "the best candidate" below is always the best of ALL candidates, found at a fraction of the cost.
 """
 
 from __future__ import annotations
@@ -22,8 +27,9 @@ class SearchResult:
     indices: np.ndarray  # chosen candidate rows, ascending
     score: float
     iterations: int
-    evaluations: int
+    evaluations: int  # exact k x k determinant evaluations
     history: list[float] = field(default_factory=list)  # best score after each iteration
+    restarts: int = 0
 
 
 class SearchMethod(ABC):
@@ -51,18 +57,65 @@ def _logdet_chol(M: np.ndarray) -> np.ndarray:
         return np.where(sign > 0, ld, -np.inf)
 
 
+class Candidates:
+    """Per-design precomputation for the bound: every candidate's J_x^T J_x, packed (N, P(P+1)/2).
+
+    Off-diagonal entries are doubled, so <S, J_x^T J_x> for a symmetric S is packed @ S[triu].
+    """
+
+    CHUNK = 2048
+
+    def __init__(self, design: Design):
+        self.d = design
+        p = design.p
+        self.iu = np.triu_indices(p)
+        w = np.where(self.iu[0] == self.iu[1], 1.0, 2.0)
+        self.packed = np.empty((design.n, len(w)))
+        for s in range(0, design.n, self.CHUNK):
+            b = design.blocks[s:s + self.CHUNK]
+            self.packed[s:s + len(b)] = np.matmul(np.swapaxes(b, 1, 2), b)[:, self.iu[0], self.iu[1]] * w
+
+    def bounds(self, Sinv: np.ndarray) -> np.ndarray:
+        """(N, m) upper bounds of log det(I + J_x S J_x^T) for each of m symmetric S (m, P, P) (or one)."""
+        one = Sinv.ndim == 2
+        S = Sinv[None] if one else Sinv
+        t = self.packed @ S[:, self.iu[0], self.iu[1]].T
+        k = self.d.blocks.shape[1]
+        ub = k * np.log1p(np.clip(t, 0.0, None) / k)
+        ub = ub * (1 + 1e-9) + 1e-12  # round-off slack: a bound, never an underestimate
+        return ub[:, 0] if one else ub
+
+
+def _gains_under(design: Design, idx: np.ndarray, Sinv: np.ndarray) -> np.ndarray:
+    """Exact log det(I + J_x Sinv J_x^T) of the candidates idx."""
+    Jb = design.blocks[idx]
+    H = (Jb.reshape(-1, design.p) @ Sinv).reshape(Jb.shape)
+    G = np.matmul(H, np.swapaxes(Jb, 1, 2))
+    return _logdet_chol(np.eye(Jb.shape[1]) + G)
+
+
 class LogDetState:
     """A pose set with its information inverse A^-1 and log det A, changed by rank-k updates."""
 
     REFRESH = 40  # recompute A^-1 from scratch after this many updates (round-off)
     CHUNK = 2048  # candidates per vectorised gain evaluation (bounds memory)
+    BATCH = 64  # candidates scored exactly per round of a bounded search
 
-    def __init__(self, design: Design, members: np.ndarray, ridge: float = 0.0):
+    def __init__(self, design: Design, members: np.ndarray, ridge: float = 0.0,
+                 cands: Candidates | None = None):
         self.d = design
         self.ridge = ridge
+        self._cands = cands
+        self.evaluations = 0
         self.member = np.zeros(design.n, dtype=bool)
         self.member[np.asarray(members, dtype=int)] = True
         self.refresh()
+
+    @property
+    def cands(self) -> Candidates:
+        if self._cands is None:
+            self._cands = Candidates(self.d)
+        return self._cands
 
     def refresh(self) -> None:
         A = self.d.info(np.flatnonzero(self.member)) + self.ridge * np.eye(self.d.p)
@@ -75,25 +128,26 @@ class LogDetState:
         self.Ainv = (Ainv + Ainv.T) / 2
         self.updates = 0
 
-    def _blocks_G(self, idx: np.ndarray) -> np.ndarray:
-        """G = J A^-1 J^T of the candidates idx, (len, k, k)."""
+    def _blocks_G(self, idx: np.ndarray, Sinv: np.ndarray | None = None) -> np.ndarray:
+        """G = J S J^T of the candidates idx, (len, k, k); S = A^-1 unless given."""
         Jb = self.d.blocks[idx]
-        H = (Jb.reshape(-1, self.d.p) @ self.Ainv).reshape(Jb.shape)
+        H = (Jb.reshape(-1, self.d.p) @ (self.Ainv if Sinv is None else Sinv)).reshape(Jb.shape)
         return np.matmul(H, np.swapaxes(Jb, 1, 2))
 
     def gains(self, idx: np.ndarray) -> np.ndarray:
         """Exact log det change of adding each candidate of idx: log det(I + G)."""
         idx = np.asarray(idx, dtype=int)
-        k = self.d.blocks.shape[1]
         out = np.empty(len(idx))
         for s in range(0, len(idx), self.CHUNK):
-            out[s:s + self.CHUNK] = _logdet_chol(np.eye(k) + self._blocks_G(idx[s:s + self.CHUNK]))
+            out[s:s + self.CHUNK] = _gains_under(self.d, idx[s:s + self.CHUNK], self.Ainv)
+        self.evaluations += len(idx)
         return out
 
     def losses(self) -> tuple[np.ndarray, np.ndarray]:
         """(member indices, log det change of removing each: log det(I - G) <= 0)."""
         idx = np.flatnonzero(self.member)
         k = self.d.blocks.shape[1]
+        self.evaluations += len(idx)
         return idx, _logdet_chol(np.eye(k) - self._blocks_G(idx))
 
     def _update(self, x: int, sign: float) -> None:
@@ -116,8 +170,53 @@ class LogDetState:
     def remove(self, x: int) -> None:
         self._update(x, -1.0)
 
+    def set_members(self, members: np.ndarray) -> None:
+        self.member[:] = False
+        self.member[np.asarray(members, dtype=int)] = True
+        self.refresh()
+
+    def best_swaps(self, ys: np.ndarray, offsets: np.ndarray) -> tuple[int, int, float]:
+        """The best (x, y, offset_y + gain of x once y is gone) over ALL non-members x and the given y.
+
+        Each y's downdated inverse (A - J_y^T J_y)^-1 comes from Woodbury; every candidate's bound
+        is one product against the packed blocks; exact scores only while a bound can still win.
+        Without removals (ys empty, offsets [0]) it is the best add under A^-1.
+        """
+        k = self.d.blocks.shape[1]
+        if len(ys):
+            Jy = self.d.blocks[ys]  # (m, k, P)
+            V = np.matmul(self.Ainv, np.swapaxes(Jy, 1, 2))  # (m, P, k)
+            C = np.eye(k) - np.matmul(Jy, V)
+            S = self.Ainv + np.matmul(V, np.linalg.solve(C, np.swapaxes(V, 1, 2)))
+            S = (S + np.swapaxes(S, 1, 2)) / 2
+        else:
+            S = self.Ainv[None]
+        ub = self.cands.bounds(S) + offsets[None, :]  # (N, m)
+        ub[self.member] = -np.inf
+        flat = ub.ravel()
+        order = np.argsort(-flat, kind="stable")
+        best = (-1, -1, -np.inf)
+        m = S.shape[0]
+        for s in range(0, len(order), self.BATCH):
+            chunk = order[s:s + self.BATCH]
+            if not np.isfinite(flat[chunk[0]]) or flat[chunk[0]] <= best[2]:
+                break
+            xs, js = np.divmod(chunk, m)
+            for j in np.unique(js):
+                sel = xs[js == j]
+                g = _gains_under(self.d, sel, S[j]) + offsets[j]
+                self.evaluations += len(sel)
+                i = int(np.argmax(g))
+                if g[i] > best[2]:
+                    best = (int(sel[i]), int(ys[j]) if len(ys) else -1, float(g[i]))
+        return best
+
+    def best_add(self) -> tuple[int, float]:
+        x, _, g = self.best_swaps(np.array([], dtype=int), np.zeros(1))
+        return x, g
+
     def exchange(self, pool: np.ndarray) -> bool:
-        """Add the best candidate of `pool`, then remove the member whose loss is least.
+        """DETMAX step: add the best candidate of `pool`, then remove the member whose loss is least.
 
         Returns False (and leaves the set as it was) when that would not raise log det.
         """
@@ -136,20 +235,41 @@ class LogDetState:
         return True
 
 
-def greedy_logdet(design: Design, count: int, rng: np.random.Generator, sample: int | None = None) -> LogDetState:
-    """Sequential D-optimal build: `count` times, add the candidate with the largest log det gain.
+def _ridge(design: Design) -> float:
+    return 1e-6 * float(np.mean(np.sum(design.blocks ** 2, axis=(1, 2)))) / design.p
 
-    Each step scores a random subset of the candidates ("stochastic greedy"; its size N/count * ln 100
-    keeps within 1 % of plain greedy's guarantee in expectation), or all of them when N is small.
-    Starts from a tiny ridge (so the first poses have a gain), dropped once the set is full.
+
+def greedy_logdet(design: Design, count: int, start: np.ndarray | None = None,
+                  cands: Candidates | None = None, first: np.ndarray | None = None) -> LogDetState:
+    """Sequential D-optimal build: from `start` (default none), add the candidate of largest log det gain.
+
+    Exact over all candidates, lazily: log det gains only shrink as the set grows (submodularity),
+    so a gain scored earlier bounds it now; each step rescores the best bounds until the top one
+    is fresh. `first` are the gains under the bare ridge (computed when not given), a valid bound
+    from any start. Starts from a tiny ridge (so the first poses have a gain), dropped once full.
     """
-    ridge = 1e-6 * float(np.mean(np.sum(design.blocks ** 2, axis=(1, 2)))) / design.p
-    st = LogDetState(design, np.array([], dtype=int), ridge=ridge)
-    m = sample or max(512, int(np.ceil(design.n / count * np.log(100))))
-    for _ in range(count):
-        free = np.flatnonzero(~st.member)
-        pool = free if len(free) <= m else np.sort(rng.choice(free, size=m, replace=False))
-        st.add(int(pool[int(np.argmax(st.gains(pool)))]))
+    st = LogDetState(design, np.array([], dtype=int), ridge=_ridge(design), cands=cands)
+    ub = st.gains(np.arange(design.n)) if first is None else first.copy()
+    fresh = np.zeros(design.n, dtype=bool)
+    for x in (np.asarray(start, dtype=int) if start is not None else ()):
+        st.add(int(x))
+    ub[st.member] = -np.inf
+    while st.member.sum() < count:
+        fresh[:] = False
+        while True:
+            rest = np.where(fresh, -np.inf, ub)
+            done = np.where(fresh, ub, -np.inf)
+            if fresh.any() and done.max() >= rest.max():
+                break  # a fresh gain beats every (stale) bound
+            top = np.argpartition(-rest, min(st.BATCH, design.n - 1))[: st.BATCH]
+            top = top[np.isfinite(rest[top])]
+            if not len(top):
+                break
+            ub[top] = st.gains(top)
+            fresh[top] = True
+        x = int(np.argmax(np.where(fresh, ub, -np.inf)))
+        st.add(x)
+        ub[x] = -np.inf
     st.ridge = 0.0
     st.refresh()
     return st
@@ -172,46 +292,83 @@ class RandomSearch(SearchMethod):
 
 
 class GreedyExchange(SearchMethod):
-    """DETMAX-style exchange from a greedy D-optimal start: add the best pose, remove the worst.
+    """Fedorov exchange with DETMAX excursions, restarted from greedy sequential D-optimal builds.
 
-    An iteration scores a random subset of `sample` candidates for the pose to add (all of them
-    when there are fewer); after `patience` subsets in a row without an improving exchange, the
-    same step over every candidate decides: no improvement there either means a local optimum,
-    and the search stops before the iteration cap. For criteria other than O1 the exchange runs on that criterion with
-    a random subset of candidates per step, starting from the O1 design.
+    O1: a run starts from a greedy build (the first from nothing, later ones from `seed` random
+    poses); one iteration is one exchange: of the `scan` members whose removal costs least, and
+    every candidate, the swap that raises log det most (exact, see the module notes). When none of
+    those swaps helps, the same over every member decides; when no swap at all helps (a Fedorov
+    local optimum), an excursion adds the 2..`excursion` best poses one at a time and removes as
+    many; when that does not help either, the run has converged and the next restart begins.
+    The cap counts iterations over all runs; the best set of any run is returned.
+    Other criteria: add-best/remove-worst on that criterion over `sample` random candidates per
+    step, starting from the O1 greedy build.
     """
 
-    name, description = "greedy", "greedy exchange (DETMAX): add best, remove worst"
+    name, description = "greedy", "Fedorov/DETMAX exchange from greedy D-optimal restarts"
+    TOL = 1e-9  # smallest log det rise that counts as an improvement
 
-    def __init__(self, sample: int = 512, patience: int = 3):
-        self.sample, self.patience = sample, patience
+    def __init__(self, scan: int = 4, excursion: int = 3, restarts: int = 4, seed: int | None = None,
+                 sample: int = 512):
+        self.scan, self.excursion, self.restarts, self.seed, self.sample = scan, excursion, restarts, seed, sample
 
     def select(self, design, count, crit, rng, iterations):
-        st = greedy_logdet(design, count, rng)
         if isinstance(crit, O1):
-            return self._logdet(st, rng, iterations)
+            return self._logdet(design, count, rng, iterations)
+        st = greedy_logdet(design, count)
         return self._generic(design, np.flatnonzero(st.member), crit, rng, iterations)
 
-    def _logdet(self, st: LogDetState, rng: np.random.Generator, iterations: int) -> SearchResult:
-        n = st.d.n
-        hist, evals, it = [], 0, 0
-        everyone = np.arange(n)
-        misses = 0
-        while it < iterations:
-            it += 1
-            pool = everyone if n <= self.sample else rng.choice(n, size=self.sample, replace=False)
-            evals += len(pool)
-            ok = st.exchange(pool)
-            misses = 0 if ok else misses + 1
-            if not ok and len(pool) < n and misses >= self.patience:
-                evals += n
-                ok = st.exchange(everyone)
-                misses = 0
-            hist.append(0.5 * st.logdet)
-            if not ok and (len(pool) == n or misses == 0):
-                break
-        st.refresh()
-        return SearchResult(np.flatnonzero(st.member), 0.5 * st.logdet, it, evals, hist)
+    def _logdet(self, design: Design, count: int, rng: np.random.Generator, iterations: int) -> SearchResult:
+        cands = Candidates(design)
+        first = LogDetState(design, np.array([], dtype=int), _ridge(design), cands).gains(np.arange(design.n))
+        seed = self.seed or max(1, -(-design.p // design.blocks.shape[1]))  # poses to span P columns
+        seed = min(seed, count)
+        best, best_ld, hist, it, runs, evals = None, -np.inf, [], 0, 0, design.n
+        while runs < max(1, self.restarts) and (it < iterations or runs == 0):
+            start = None if runs == 0 else rng.choice(design.n, size=seed, replace=False)
+            st = greedy_logdet(design, count, start, cands, first)
+            runs += 1
+            if st.logdet > best_ld:
+                best, best_ld = np.flatnonzero(st.member), st.logdet
+            while it < iterations:
+                it += 1
+                ok = self._step(st)
+                if st.logdet > best_ld:
+                    best, best_ld = np.flatnonzero(st.member), st.logdet
+                hist.append(0.5 * best_ld)
+                if not ok:
+                    break
+            st.refresh()
+            if st.logdet > best_ld:
+                best, best_ld = np.flatnonzero(st.member), st.logdet
+            evals += st.evaluations
+        return SearchResult(best, design.score(best, O1()), it, evals, hist, runs - 1)
+
+    def _step(self, st: LogDetState) -> bool:
+        """One exchange (a swap, or an excursion when no swap helps); False at a local optimum."""
+        idx, loss = st.losses()
+        m = min(self.scan, len(idx))
+        worst = np.argsort(-loss, kind="stable")[:m]
+        x, y, delta = st.best_swaps(idx[worst], loss[worst])
+        if delta <= self.TOL and m < len(idx):
+            x, y, delta = st.best_swaps(idx, loss)
+        if delta > self.TOL:
+            st.add(x)
+            st.remove(y)
+            return True
+        saved, before = np.flatnonzero(st.member), st.logdet
+        for j in range(2, self.excursion + 1):
+            for _ in range(j):
+                st.add(st.best_add()[0])
+            for _ in range(j):
+                idx, loss = st.losses()
+                st.remove(int(idx[int(np.argmax(loss))]))
+            if st.logdet > before + self.TOL:
+                st.refresh()
+                if st.logdet > before + self.TOL:
+                    return True
+            st.set_members(saved)
+        return False
 
     def _generic(self, design, members, crit, rng, iterations):
         S = set(int(i) for i in members)

@@ -88,13 +88,37 @@ def _scale(J: np.ndarray) -> np.ndarray:
     return np.where(s > 0, s, 1.0)
 
 
-class GaussNewton(Solver):
+class HalvingSolver(Solver):
+    """A full step along `direction`, halved while it raises the cost (a backtracking line search)."""
+
+    min_fraction: ClassVar[float] = 1.0 / 1024
+
+    def __init__(self, max_iterations=None, tol=DEFAULT_TOL):
+        super().__init__(max_iterations, tol)
+        self.fraction = 1.0
+
+    @abstractmethod
+    def direction(self, J: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """The full step."""
+
+    def step(self, J, r):
+        return self.fraction * self.direction(J, r)
+
+    def rejected(self):
+        self.fraction /= 2.0
+        return self.fraction >= self.min_fraction
+
+    def accepted(self):
+        self.fraction = 1.0
+
+
+class GaussNewton(HalvingSolver):
     """Gauss-Newton: the linearised least-squares step, solved by QR on scaled columns."""
 
     name = "gauss-newton"
     default_cap = 50
 
-    def step(self, J, r):
+    def direction(self, J, r):
         s = _scale(J)
         y, *_ = np.linalg.lstsq(J / s, r, rcond=None)
         return y / s
@@ -144,7 +168,7 @@ class GradientDescent(Solver):
         return alpha * g / s
 
 
-class TruncatedSVD(Solver):
+class TruncatedSVD(HalvingSolver):
     """Gauss-Newton step from the SVD, ignoring singular values below rcond * the largest."""
 
     name = "svd"
@@ -154,7 +178,7 @@ class TruncatedSVD(Solver):
         super().__init__(max_iterations, tol)
         self.rcond = rcond
 
-    def step(self, J, r):
+    def direction(self, J, r):
         s = _scale(J)
         U, sv, Vt = np.linalg.svd(J / s, full_matrices=False)
         keep = sv > self.rcond * sv[0]

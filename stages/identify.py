@@ -59,7 +59,7 @@ def _check_data(ctx: RunContext, data: MeasurementSet, n_free: int) -> None:
     if data.n_readings * 3 <= n_free or len(data.poses) < need_poses:
         raise CalibError(f"holds {len(data.poses)} usable poses ({data.n_readings} marker readings) for "
                          f"{n_free} parameters: at least {need_poses} poses are needed, "
-                         f"{2 * n_free // (3 * nm) + 1}+ recommended", data.path)
+                         f"{2 * n_free} recommended (twice the parameters)", data.path)
 
 
 def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> IdentifyResult:
@@ -79,6 +79,7 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
     restricted = bool(opts.fix or opts.free)
     candidates = [i for i, p in enumerate(model.parameters)
                   if group_mask[i] and (i in ident or restricted if p.geometric else True)]
+    _check_data(ctx, data, len(candidates))
     Q, P = data.Q, data.P
     tau = None
     if "compliance" in terms:
@@ -100,7 +101,6 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
     rank = analyse(J0[observed], model, candidates)
     free = list(rank.kept)
     unidentifiable = [i for i in candidates if i not in rank.kept]
-    _check_data(ctx, data, len(free))
 
     rejected = np.zeros_like(observed)
     total_iterations = 0

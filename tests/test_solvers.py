@@ -7,7 +7,7 @@ import pytest
 
 import core_fixtures  # noqa: F401  (BLAS threads)
 from calibcli.se3 import exp6
-from calibcli.solvers import SOLVERS, make_solver
+from calibcli.solvers import GaussNewton, SOLVERS, make_solver
 
 EXACT = ("gauss-newton", "levenberg-marquardt", "svd")
 
@@ -143,17 +143,27 @@ def test_solver_names_and_aliases():
         make_solver("newton")
 
 
-def test_levenberg_marquardt_damping_rescues_a_bad_start():
-    """From here the undamped Gauss-Newton step raises the cost (and GN says so); LM's damping
-    must still reach the solution."""
+def test_a_bad_start_is_rescued_by_damping_and_by_step_halving():
+    """From here the full Gauss-Newton step raises the cost: LM's damping and the halved
+    Gauss-Newton / SVD steps must all still reach the solution."""
     evaluate, truth, _ = exponential_problem()
     x0 = np.array([1.0, -0.5, 0.0])
-    gn = make_solver("gauss-newton").solve(evaluate, x0)
-    assert gn.reason == "no descent"
-    np.testing.assert_array_equal(gn.x, x0)  # a rejected step is not taken
-    res = make_solver("levenberg-marquardt").solve(evaluate, x0)
-    assert res.reason == "converged"
-    np.testing.assert_allclose(res.x, truth, atol=1e-7)
+    r0, _ = evaluate(x0)
+    full = GaussNewton().direction(*reversed(evaluate(x0)))
+    r1, _ = evaluate(x0 + full)
+    assert r1 @ r1 > r0 @ r0  # the undamped step really is bad here
+    for name in ("levenberg-marquardt", "gauss-newton", "svd"):
+        res = make_solver(name).solve(evaluate, x0)
+        assert res.reason == "converged", name
+        np.testing.assert_allclose(res.x, truth, atol=1e-7, err_msg=name)
+
+
+def test_step_halving_gives_up_honestly():
+    """A residual no step can lower: every halving is rejected, x stays, the reason says so."""
+    def evaluate(x):
+        return np.array([1.0 + 10 * x[0] ** 2]), np.array([[1.0]])  # the Jacobian lies about the slope
+    res = make_solver("gauss-newton").solve(evaluate, np.array([0.0]))
+    assert res.reason == "no descent" and res.x[0] == 0.0
 
 
 def test_gradient_descent_at_exact_minimum_says_converged():

@@ -37,6 +37,7 @@ class SimDriver(Driver):
         self.truth = truth_for_run(ctx, self.settings)
         self.prev_q: np.ndarray | None = None
         self.prev_dir: np.ndarray | None = None
+        self.attempts: dict[str, int] = {}
 
     def resume_from(self, q: np.ndarray | None, direction: np.ndarray | None) -> None:
         super().resume_from(q, direction)
@@ -58,8 +59,11 @@ class SimDriver(Driver):
                               kind=target.kind)
                 continue
             # one draw order per pose, so a resumed campaign sees the same noise as an unbroken one
+            attempt = self.attempts.get(target.pose, 0)  # a retried pose gets fresh noise and dropouts
+            self.attempts[target.pose] = attempt + 1
             rng = np.random.default_rng([self.settings.seed, int(self.set_name == "verification"),
-                                         int(hashlib.sha256(target.pose.encode()).hexdigest()[:15], 16)])
+                                         int(hashlib.sha256(target.pose.encode()).hexdigest()[:15], 16)]
+                                        + ([attempt] if attempt else []))
             p = self.truth.markers(self.ctx, target.q[None, :], d[None, :])[0]
             p = p + rng.normal(0, self.noise, p.shape)
             glitch = rng.random(nm) < self.outliers
