@@ -29,6 +29,7 @@ demo: $(STAMP)
 	$(CALIB) export-urdf $(DEMO)
 
 test: $(STAMP)
+	$(BIN)/python -m ruff check calibcli stages tests bench
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)

@@ -7,7 +7,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from common import DATASETS, ROOT, Row, calib, median_seconds
 
 UR10E = ROOT / "example_cell" / "ur10e" / "cell.yaml"

@@ -88,7 +88,9 @@ def selection(run: Path) -> list[Row]:
 
 def _truth_error(run: Path) -> float:
     """Mean distance between calibrated and true (noise-free) markers at the verification poses."""
-    from bench_core import _truth_error as truth_error  # the identify benchmarks' measure of accuracy
+    from bench_core import (
+        _truth_error as truth_error,  # the identify benchmarks' measure of accuracy
+    )
 
     return truth_error(run)
 
@@ -134,7 +136,7 @@ def identify_comparison(cell: Path, tmp: Path, seeds: int) -> list[Row]:
     tsel, trnd = float(np.mean(truth["greedy"])), float(np.mean(truth["random"]))
     return [Row("identify", f"{label}, mean of {seeds} seeds", f"{1e3 * sel:.4f} vs {1e3 * rnd:.4f}",
                 "selected < random", sel < rnd),
-            Row("identify", f"error vs sim truth (no noise), selected vs random (mm)", f"{1e3 * tsel:.4f} vs {1e3 * trnd:.4f}",
+            Row("identify", "error vs sim truth (no noise), selected vs random (mm)", f"{1e3 * tsel:.4f} vs {1e3 * trnd:.4f}",
                 "selected < random", tsel < trnd)]
 
 

@@ -12,7 +12,7 @@ import typer
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from . import __version__
+from . import __version__  # noqa: E402 - after the BLAS settings above
 
 app = typer.Typer(
     name="calib",

@@ -47,7 +47,7 @@ class Solver(ABC):
         """Called when a step raised the cost; return True to retry from the same point."""
         return False
 
-    def accepted(self) -> None:
+    def accepted(self) -> None:  # noqa: B027 - optional hook
         """Called when a step lowered the cost."""
 
     def solve(self, evaluate: Evaluate, x0: np.ndarray) -> SolveResult:

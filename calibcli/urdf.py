@@ -113,7 +113,7 @@ def parse_urdf(text: str, path: str = "<urdf>") -> Urdf:
         if jtype in ("revolute", "prismatic") and limit is None:
             raise CalibError("a revolute or prismatic joint needs a <limit lower= upper=>", path, where)
         if limit is not None:
-            def attr(key: str, default: float) -> float:
+            def attr(key: str, default: float, limit: ET.Element = limit, where: str = where) -> float:
                 raw = limit.get(key)
                 if raw is None:
                     return default

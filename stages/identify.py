@@ -102,21 +102,23 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
     free = list(rank.kept)
     unidentifiable = [i for i in candidates if i not in rank.kept]
 
-    rejected = np.zeros_like(observed)
-    total_iterations = 0
-    rounds = 0
-    x = theta[free].copy()
-    for rounds in range(1, opts.max_rounds + 1):
-        active = observed & ~rejected
-
+    def residuals(active: np.ndarray):
+        """x -> (residuals, Jacobian) over the readings in `active`, for the free parameters."""
         def evaluate(xv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             th = theta.copy()
             th[free] = xv
             pred = model.markers(th, Q, tau, direction)
             J = model.jacobian(th, Q, tau, direction)
             return (P - pred)[active].ravel(), J[active][..., free].reshape(-1, len(free))
+        return evaluate
 
-        res = solver.solve(evaluate, x)
+    rejected = np.zeros_like(observed)
+    total_iterations = 0
+    rounds = 0
+    x = theta[free].copy()
+    for rounds in range(1, opts.max_rounds + 1):  # noqa: B007 - `rounds` is reported
+        active = observed & ~rejected
+        res = solver.solve(residuals(active), x)
         x = res.x
         total_iterations += res.iterations
         theta[free] = x
@@ -132,7 +134,7 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
             raise CalibError("too many readings rejected as outliers to identify the model", data.path)
 
     active = observed & ~rejected
-    r, J = evaluate(x)
+    r, J = residuals(active)(x)
     dof = max(len(r) - len(free), 1)
     s2 = float(r @ r) / dof
     JtJ = J.T @ J

@@ -31,7 +31,7 @@ class ModelResult:
 def placeholder_markers(cell: Cell) -> np.ndarray:
     """Marker points for the rank analysis: the cell's, or a fixed spread for unknown ones."""
     pts = []
-    for k, (name, p) in enumerate(cell.markers.items()):
+    for k, p in enumerate(cell.markers.values()):
         if p is None:
             a = 2 * np.pi * k / 5
             p = np.array([0.06 * np.cos(a), 0.06 * np.sin(a), 0.05 + 0.02 * k])

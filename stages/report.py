@@ -22,10 +22,24 @@ from typing import Any
 import numpy as np
 
 from calibcli import __version__
-from calibcli.artifacts import atomic_write_text, check_header, input_path, read_yaml, split_csv_header
+from calibcli.artifacts import (
+    atomic_write_text,
+    check_header,
+    input_path,
+    read_yaml,
+    split_csv_header,
+)
 from calibcli.errors import CalibError
-from calibcli.run import (IDENTIFIED, MODEL, REPORT, SAMPLES, SELECTION, SETS, VERIFICATION,
-                          measurement_path)
+from calibcli.run import (
+    IDENTIFIED,
+    MODEL,
+    REPORT,
+    SAMPLES,
+    SELECTION,
+    SETS,
+    VERIFICATION,
+    measurement_path,
+)
 
 INDEX = "index.html"
 SELECTION_VERIFICATION = "selection-verification.csv"
@@ -481,7 +495,7 @@ def section_parameters(p: Page) -> str:
     if not ident:
         out.append(note(f"No identified.yaml: run `calib identify {p.run}`.", "warn"))
         return "".join(out) + "</section>"
-    sol, counts, groups = ident.get("solver") or {}, ident.get("counts") or {}, ident.get("groups") or {}
+    sol, groups = ident.get("solver") or {}, ident.get("groups") or {}
     tb = ident.get("tracker_to_base") or {}
     params = ident.get("parameters") or []
     status = Counter(q.get("status") for q in params)

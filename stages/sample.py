@@ -17,8 +17,15 @@ import numpy as np
 
 from calibcli import progress
 from calibcli.artifacts import write_csv
-from calibcli.collision import (CollisionScene, always_colliding, build_scene, colliding, default_threads,
-                                drop_pairs, worst_pair)
+from calibcli.collision import (
+    CollisionScene,
+    always_colliding,
+    build_scene,
+    colliding,
+    default_threads,
+    drop_pairs,
+    worst_pair,
+)
 from calibcli.errors import CalibError
 from calibcli.run import MODEL, REPORT, SAMPLES, RunContext, load_context
 from calibcli.workspace import facing_mask, parse_workspace, region_mask

@@ -9,12 +9,20 @@ from pathlib import Path
 import numpy as np
 
 from calibcli.artifacts import write_yaml
-from calibcli.errors import CalibError
 from calibcli.calibrated import CalibratedRobot, load_calibrated
+from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementSet, load_measurements
 from calibcli.plots import plot_errors
 from calibcli.registration import register
-from calibcli.run import IDENTIFIED, MODEL, REPORT, VERIFICATION, RunContext, load_context, measurement_path
+from calibcli.run import (
+    IDENTIFIED,
+    MODEL,
+    REPORT,
+    VERIFICATION,
+    RunContext,
+    load_context,
+    measurement_path,
+)
 from calibcli.se3 import inverse
 
 

@@ -10,10 +10,16 @@ import pandas as pd
 import pytest
 import yaml
 
-from calibcli import __version__
-from calibcli import artifacts
-from calibcli.artifacts import (atomic_write_text, read_csv, read_yaml, sha256_file, split_csv_header,
-                                write_csv, write_yaml)
+from calibcli import __version__, artifacts
+from calibcli.artifacts import (
+    atomic_write_text,
+    read_csv,
+    read_yaml,
+    sha256_file,
+    split_csv_header,
+    write_csv,
+    write_yaml,
+)
 from calibcli.errors import CalibError
 
 HEADER_KEYS = ["schema", "schema_version", "calib_version", "created", "inputs"]

@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import SMALL_ARM_CELL, SMALL_ARM_URDF, write_cell
 from typer.testing import CliRunner
 
 from calibcli.artifacts import split_csv_header
 from calibcli.errors import CalibError
-from conftest import SMALL_ARM_CELL, SMALL_ARM_URDF, write_cell
 
 BRIDGE = f"{sys.executable} -m calibcli.bridges.sim_bridge {{run}}"
 

@@ -6,13 +6,12 @@ import copy
 
 import numpy as np
 import pytest
+from conftest import SMALL_ARM_CELL, SMALL_ARM_URDF, write_cell
 
 from calibcli.cell import load_cell
 from calibcli.errors import CalibError
 from calibcli.run import cell_model
 from calibcli.urdf import parse_urdf
-
-from conftest import SMALL_ARM_CELL, SMALL_ARM_URDF, write_cell
 
 
 def load_all(path):

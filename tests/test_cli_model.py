@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-import importlib
 import json
 
 import jsonschema
 import pytest
 import yaml
+from conftest import SMALL_ARM_URDF, example_cell, write_cell
+from test_cell import BAD
 from typer.testing import CliRunner
 
 from calibcli.app import COMMANDS, app
@@ -15,9 +16,6 @@ from calibcli.artifacts import input_sha256, sha256_file
 from calibcli.errors import CalibError
 from calibcli.run import load_context
 from calibcli.schemas import SCHEMA_DIR, validate
-
-from conftest import SMALL_ARM_URDF, example_cell, write_cell
-from test_cell import BAD
 
 HEADER = ["schema", "schema_version", "calib_version", "created", "inputs"]
 
@@ -203,17 +201,6 @@ def test_help_and_version(runner):
         assert name in result.stdout
     assert ok(runner.invoke(app, ["model", "--help"])).stdout.count("--cell") >= 1
     assert ok(runner.invoke(app, ["--version"])).stdout.startswith("calib ")
-
-
-UNBUILT = [name for name, module in COMMANDS
-           if "not built yet" in (importlib.import_module(f"calibcli.commands.{module}").command.__doc__ or "").lower()]
-
-
-@pytest.mark.parametrize("name", UNBUILT or [pytest.param("", marks=pytest.mark.skip(reason="every stage is built"))])
-def test_unbuilt_stage_exits_2(runner, name):
-    result = runner.invoke(app, [name])
-    assert result.exit_code == 2
-    assert "not built yet" in result.stderr
 
 
 @pytest.mark.parametrize("robot, total, split", [("ur10e", 45, (6, 18, 21)), ("panda", 49, (6, 22, 21))])

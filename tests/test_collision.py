@@ -7,13 +7,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from design_fixtures import make_cell, make_run
 
 from calibcli.cell import Obstacle
-from calibcli.collision import always_colliding, build_scene, colliding, drop_pairs, obstacle_shape, pair_hits
+from calibcli.collision import (
+    always_colliding,
+    build_scene,
+    colliding,
+    drop_pairs,
+    obstacle_shape,
+    pair_hits,
+)
 from calibcli.errors import CalibError
 from calibcli.run import load_context
 from calibcli.se3 import transform
-from design_fixtures import make_cell, make_run
 
 
 @pytest.fixture(scope="module")

@@ -7,9 +7,17 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from core_fixtures import (
+    UR10E_CELL,
+    cli,
+    err_text,
+    export_sim_csv,
+    identified_doc,
+    make_model,
+    measurement_csv,
+    sim_run,
+)
 
-from core_fixtures import (UR10E_CELL, cli, err_text, export_sim_csv, identified_doc, make_model,
-                           measurement_csv, sim_run)
 from calibcli.run import load_context
 
 

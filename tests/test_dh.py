@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
+from conftest import example_cell, pinocchio_fk, write_cell
 
 from calibcli.cell import load_cell
 from calibcli.dh import DhRow, dh_to_urdf
 from calibcli.identifiability import random_configurations
 from calibcli.kinematics import build_model
 from calibcli.urdf import parse_urdf
-
-from conftest import example_cell, pinocchio_fk, write_cell
 
 HALF_PI = np.pi / 2
 

@@ -8,9 +8,20 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 import yaml
+from core_fixtures import (
+    TIAGO_CELL,
+    TIAGO_MAP,
+    TIAGO_TRAIN,
+    cli,
+    err_text,
+    identify,
+    make_model,
+    random_poses,
+    require_tiago,
+    sim_run,
+    ur10e_identified,
+)
 
-from core_fixtures import (TIAGO_CELL, TIAGO_MAP, TIAGO_TRAIN, cli, err_text, identify, make_model,
-                           random_poses, require_tiago, sim_run, ur10e_identified)
 from calibcli.calibrated import load_calibrated
 from calibcli.run import load_context
 from stages.export_urdf import run_export

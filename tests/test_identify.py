@@ -6,10 +6,23 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
+from core_fixtures import (
+    NOISE,
+    UR10E_CELL,
+    cell_variant,
+    cli,
+    err_text,
+    identified_doc,
+    identify,
+    make_model,
+    measure_sim,
+    measurement_csv,
+    prediction_error,
+    random_poses,
+    sim_run,
+    ur10e_identified,
+)
 
-from core_fixtures import (NOISE, UR10E_CELL, cell_variant, cli, err_text, identified_doc, identify,
-                           make_model, measure_sim, measurement_csv, prediction_error, random_poses,
-                           sim_run, ur10e_identified)
 from calibcli.errors import CalibError
 from calibcli.measurements import load_measurements
 from calibcli.run import load_context

@@ -7,14 +7,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from conftest import SMALL_ARM_MOVABLE, SMALL_ARM_URDF, pinocchio_fk
 
 from calibcli.errors import CalibError
 from calibcli.identifiability import random_configurations
 from calibcli.kinematics import build_model
 from calibcli.se3 import exp6
 from calibcli.urdf import load_urdf, parse_urdf
-
-from conftest import SMALL_ARM_MOVABLE, SMALL_ARM_URDF, pinocchio_fk
 
 MARKERS = np.array([[0.05, 0.0, 0.02], [0.0, 0.05, 0.03], [-0.04, -0.03, 0.06]])
 

@@ -6,9 +6,17 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from core_fixtures import (
+    NOISE,
+    UR10E_CELL,
+    cli,
+    err_text,
+    make_model,
+    measure_sim,
+    measurement_csv,
+    random_poses,
+)
 
-from core_fixtures import (NOISE, UR10E_CELL, cli, err_text, make_model, measure_sim, measurement_csv,
-                           random_poses)
 from calibcli.artifacts import write_csv
 from calibcli.measurements import approach_directions, columns
 from calibcli.run import MODEL, load_context

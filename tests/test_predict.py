@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from core_fixtures import cli, err_text, identify, random_poses, sim_run, ur10e_identified
 from scipy.spatial.transform import Rotation
 
-from core_fixtures import cli, err_text, identify, random_poses, sim_run, ur10e_identified
 from calibcli.artifacts import split_csv_header
 from calibcli.calibrated import load_calibrated
 from calibcli.measurements import approach_directions

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from core_fixtures import UR10E_CELL, make_model, random_poses
+
 from calibcli.registration import register
 from calibcli.run import load_context
 from calibcli.se3 import exp6, inverse

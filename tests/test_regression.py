@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import pytest
 import yaml
-
 from regression import CASES, available, compare, expected_path, figures
 
 

@@ -13,7 +13,6 @@ import subprocess
 from pathlib import Path
 
 import pytest
-
 from core_fixtures import UR10E_CELL, cell_variant, cli, identify, make_model, measure_sim
 
 # a marker name full of HTML: it must reach the page escaped, never as markup

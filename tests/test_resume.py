@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from conftest import SMALL_ARM_CELL, SMALL_ARM_URDF, write_cell
 
 from calibcli.artifacts import split_csv_header
-from conftest import SMALL_ARM_CELL, SMALL_ARM_URDF, write_cell
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="uses SIGKILL")
 POSES = 120

@@ -8,14 +8,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-import yaml
+from conftest import SMALL_ARM_CELL, SMALL_ARM_URDF, write_cell
 from typer.testing import CliRunner
 
 from calibcli.artifacts import split_csv_header, write_csv
 from calibcli.errors import CalibError
 from calibcli.run import MODEL, load_context
 from calibcli.simulation import TruthSettings, truth_for_run
-from conftest import SMALL_ARM_CELL, SMALL_ARM_URDF, write_cell
 
 OFFSET = 2.5  # [s] the tracker's clock is behind the robot's
 T0 = 1_700_000_000.0
@@ -105,7 +104,8 @@ def write_bag(path: Path, fmt: str, sim: dict, tracker: str, split_joints: bool 
               joint_names=("j1", "j2", "j3", "j4"), topics: dict | None = None) -> Path:
     """Write the simulated streams as a ROS 1 bag or a ROS 2 (sqlite3 / mcap) bag with rosbags."""
     from rosbags.rosbag1 import Writer as Writer1
-    from rosbags.rosbag2 import StoragePlugin, Writer as Writer2
+    from rosbags.rosbag2 import StoragePlugin
+    from rosbags.rosbag2 import Writer as Writer2
     from rosbags.typesys import Stores, get_typestore
 
     topics = topics or {}

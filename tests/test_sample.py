@@ -8,15 +8,14 @@ import sys
 import numpy as np
 import pytest
 import yaml
+from design_fixtures import make_run
 
 from calibcli.artifacts import read_csv, split_csv_header
 from calibcli.collision import build_scene, pair_hits
 from calibcli.errors import CalibError
 from calibcli.run import load_context
 from calibcli.schemas import validate
-from design_fixtures import make_run
 from stages.sample import run_sample
-
 
 
 def cli(*args):

@@ -6,8 +6,17 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from calibcli.se3 import (axis_rotations, exp6, inverse, kabsch, log6, matrix_to_rpy, rpy_to_matrix,
-                          skew, transform)
+from calibcli.se3 import (
+    axis_rotations,
+    exp6,
+    inverse,
+    kabsch,
+    log6,
+    matrix_to_rpy,
+    rpy_to_matrix,
+    skew,
+    transform,
+)
 
 # rotation angles where closed forms lose precision: tiny, moderate, and near pi
 ANGLES = [0.0, 1e-12, 1e-8, 1e-6, 1e-4, 5e-3, 1e-2, 0.049, 0.051, 0.3, 1.0, 2.5, 3.0,

@@ -7,15 +7,29 @@ import sys
 
 import numpy as np
 import pytest
+from design_fixtures import make_run
 
 from calibcli.artifacts import read_csv
 from calibcli.errors import CalibError
 from calibcli.observability import O1, Design, criterion, make_design
-from calibcli.search import METHODS, GreedyExchange, LogDetState, greedy_logdet, method, random_baseline
-from calibcli.travel import approach_poses, nearest_neighbour, order_poses, path_length, distances, travel
 from calibcli.run import load_context
 from calibcli.schemas import validate
-from design_fixtures import make_run
+from calibcli.search import (
+    METHODS,
+    GreedyExchange,
+    LogDetState,
+    greedy_logdet,
+    method,
+    random_baseline,
+)
+from calibcli.travel import (
+    approach_poses,
+    distances,
+    nearest_neighbour,
+    order_poses,
+    path_length,
+    travel,
+)
 from stages.sample import run_sample
 from stages.select import run_select
 

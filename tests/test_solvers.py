@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+import core_fixtures  # noqa: F401  (BLAS threads)
 import numpy as np
 import pytest
 
-import core_fixtures  # noqa: F401  (BLAS threads)
 from calibcli.se3 import exp6
-from calibcli.solvers import GaussNewton, SOLVERS, make_solver
+from calibcli.solvers import SOLVERS, GaussNewton, make_solver
 
 EXACT = ("gauss-newton", "levenberg-marquardt", "svd")
 

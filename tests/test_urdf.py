@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import SMALL_ARM_URDF
 
 from calibcli.errors import CalibError
 from calibcli.se3 import transform
 from calibcli.urdf import load_urdf, parse_urdf
-
-from conftest import SMALL_ARM_URDF
 
 
 def test_parse_small_arm(small_urdf):

@@ -7,9 +7,21 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import yaml
+from core_fixtures import (
+    NOISE,
+    TIAGO_CELL,
+    TIAGO_MAP,
+    TIAGO_TRAIN,
+    TIAGO_VALID,
+    cli,
+    err_text,
+    identify,
+    make_model,
+    require_tiago,
+    sim_run,
+    ur10e_identified,
+)
 
-from core_fixtures import (NOISE, TIAGO_CELL, TIAGO_MAP, TIAGO_TRAIN, TIAGO_VALID, cli, err_text,
-                           identify, make_model, require_tiago, sim_run, ur10e_identified)
 from calibcli.calibrated import load_calibrated
 from calibcli.measurements import load_measurements
 from calibcli.run import load_context

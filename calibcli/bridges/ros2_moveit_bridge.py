@@ -36,11 +36,11 @@ class RosBridge:
 
     def __init__(self, args: argparse.Namespace):
         import rclpy
+        from geometry_msgs.msg import PointStamped
         from moveit_msgs.action import MoveGroup
         from rclpy.action import ActionClient
         from rclpy.executors import MultiThreadedExecutor
         from rclpy.node import Node
-        from geometry_msgs.msg import PointStamped
         from sensor_msgs.msg import JointState
 
         rclpy.init()

@@ -35,7 +35,8 @@ def command(
     res = run_select(run, count=count, method_name=method, criterion_name=criterion, iterations=iterations,
                      seed=seed, set_name=set_name, poses_file=poses, candidates=candidates, approach=approach,
                      approach_step=approach_step, approach_direction=approach_direction, metric=travel_metric)
-    fmt = (lambda v: "-" if v is None else f"{v:.4g}")
+    def fmt(v: float | None) -> str:
+        return "-" if v is None else f"{v:.4g}"
     rows = [["poses", res.count], ["identifiable parameters", res.n_identifiable], ["method", res.method],
             [f"{res.criterion} ({'log' if res.criterion == 'O1' else 'value'})", fmt(res.value)]]
     if res.random_value is not None:

@@ -57,7 +57,7 @@ class Driver(ABC):
     def readings(self, plan: list[PlannedPose]) -> Iterator[Reading]:
         """Yield one Reading per pose of `plan` (poses already measured are left out of it)."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - optional hook
         """Release hardware, processes or files."""
 
 

@@ -29,7 +29,7 @@ LIMIT_TOL_REL = 0.005  # ... or this fraction of the joint range, whichever is l
 def check_joint_values(Q: np.ndarray, ctx, path: Path, rows: list[str], columns: list[str]) -> None:
     """Refuse values past the limits (beyond a small tolerance) or that look like degrees."""
     m = ctx.model
-    for j, name in enumerate(m.joint_names):
+    for j in range(m.n_joints):
         lo, hi = m.lower[j], m.upper[j]
         tol = max(LIMIT_TOL_ABS, LIMIT_TOL_REL * (hi - lo))
         bad = np.flatnonzero((Q[:, j] < lo - tol) | (Q[:, j] > hi + tol))
