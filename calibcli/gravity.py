@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .pinocchio_q import configuration_map
+
 
 def gravity_torques(urdf_text: str, base_link: str, tool_link: str, joint_names: list[str], Q: np.ndarray,
                     gravity_base: np.ndarray, tool_mass: float = 0.0,
@@ -28,15 +30,9 @@ def gravity_torques(urdf_text: str, base_link: str, tool_link: str, joint_names:
         model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + frame.placement.act(payload)
     data = model.createData()
     ids = [model.getJointId(n) for n in joint_names]
+    full = configuration_map(model, joint_names)
     out = np.zeros((len(Q), len(joint_names)))
     for i, q in enumerate(np.atleast_2d(Q)):
-        qf = q0.copy()
-        for jid, v in zip(ids, q):
-            k = model.joints[jid].idx_q
-            if model.nqs[jid] == 2:
-                qf[k], qf[k + 1] = np.cos(v), np.sin(v)
-            else:
-                qf[k] = v
-        g = pin.computeGeneralizedGravity(model, data, qf)
+        g = pin.computeGeneralizedGravity(model, data, full(q))
         out[i] = [g[model.joints[jid].idx_v] for jid in ids]
     return out

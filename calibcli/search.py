@@ -100,6 +100,7 @@ class LogDetState:
     REFRESH = 40  # recompute A^-1 from scratch after this many updates (round-off)
     CHUNK = 2048  # candidates per vectorised gain evaluation (bounds memory)
     BATCH = 64  # candidates scored exactly per round of a bounded search
+    SHORTLIST = 256  # most (candidate, removal) pairs scored exactly per search, best bounds first
 
     def __init__(self, design: Design, members: np.ndarray, ridge: float = 0.0,
                  cands: Candidates | None = None):
@@ -175,7 +176,7 @@ class LogDetState:
         self.member[np.asarray(members, dtype=int)] = True
         self.refresh()
 
-    def best_swaps(self, ys: np.ndarray, offsets: np.ndarray) -> tuple[int, int, float]:
+    def best_swaps(self, ys: np.ndarray, offsets: np.ndarray, shortlist: int | None = None) -> tuple[int, int, float]:
         """The best (x, y, offset_y + gain of x once y is gone) over ALL non-members x and the given y.
 
         Each y's downdated inverse (A - J_y^T J_y)^-1 comes from Woodbury; every candidate's bound
@@ -194,13 +195,15 @@ class LogDetState:
         ub = self.cands.bounds(S) + offsets[None, :]  # (N, m)
         ub[self.member] = -np.inf
         flat = ub.ravel()
-        order = np.argsort(-flat, kind="stable")
+        cap = min(len(flat), self.SHORTLIST if shortlist is None else shortlist)
+        top = np.argpartition(-flat, cap - 1)[:cap] if cap < len(flat) else np.arange(len(flat))
+        order = top[np.argsort(-flat[top], kind="stable")]
         best = (-1, -1, -np.inf)
         m = S.shape[0]
         for s in range(0, len(order), self.BATCH):
             chunk = order[s:s + self.BATCH]
             if not np.isfinite(flat[chunk[0]]) or flat[chunk[0]] <= best[2]:
-                break
+                break  # no bound left can beat the best exact score
             xs, js = np.divmod(chunk, m)
             for j in np.unique(js):
                 sel = xs[js == j]

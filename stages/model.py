@@ -14,6 +14,7 @@ from calibcli.cell import Cell, load_cell
 from calibcli.errors import CalibError
 from calibcli.identifiability import DEFAULT_TOL, Identifiability, analyse, random_configurations
 from calibcli.kinematics import KinematicModel
+from calibcli.pinocchio_q import configuration_map
 from calibcli.run import MODEL, cell_model
 from calibcli.urdf import Urdf, parse_urdf
 
@@ -51,16 +52,9 @@ def check_against_pinocchio(urdf: Urdf, model: KinematicModel, cell: Cell, Q: np
     fb, ft = pm.getFrameId(cell.base_link), pm.getFrameId(cell.tool_link)
     theta = model.zero_theta(np.zeros((len(model.marker_names), 3)))
     ours = model.tool_frames(theta, Q)
+    full = configuration_map(pm, model.joint_names)
     for q, T in zip(Q, ours):
-        qf = pin.neutral(pm)
-        for name, v in zip(model.joint_names, q):
-            jid = pm.getJointId(name)
-            i = pm.joints[jid].idx_q
-            if pm.nqs[jid] == 2:
-                qf[i], qf[i + 1] = np.cos(v), np.sin(v)
-            else:
-                qf[i] = v
-        pin.framesForwardKinematics(pm, data, qf)
+        pin.framesForwardKinematics(pm, data, full(q))
         ref = (data.oMf[fb].inverse() * data.oMf[ft]).homogeneous
         if np.abs(ref - T).max() > 1e-9:
             raise CalibError("Pinocchio and calib disagree on the forward kinematics of this URDF "

@@ -15,6 +15,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 import yaml  # noqa: E402
 
+from calibcli.pinocchio_q import configuration_map  # noqa: E402
+
 REPO = Path(__file__).resolve().parent.parent
 TIAGO_URDF = REPO.parent / "shared" / "datasets" / "tiago-mocap" / "tiago_48_schunk.urdf"
 EXAMPLES = REPO / "example_cell"
@@ -125,15 +127,8 @@ def pinocchio_fk(urdf_path: Path, base_link: str, tool_link: str, names, Q: np.n
     data = pm.createData()
     fb, ft = pm.getFrameId(base_link), pm.getFrameId(tool_link)
     out = []
+    full = configuration_map(pm, names)
     for q in np.atleast_2d(Q):
-        qf = pin.neutral(pm)
-        for name, v in zip(names, q):
-            jid = pm.getJointId(name)
-            i = pm.joints[jid].idx_q
-            if pm.nqs[jid] == 2:  # continuous: (cos, sin)
-                qf[i], qf[i + 1] = np.cos(v), np.sin(v)
-            else:
-                qf[i] = v
-        pin.framesForwardKinematics(pm, data, qf)
+        pin.framesForwardKinematics(pm, data, full(q))
         out.append((data.oMf[fb].inverse() * data.oMf[ft]).homogeneous)
     return np.array(out)

@@ -23,6 +23,7 @@ from core_fixtures import (
 )
 
 from calibcli.calibrated import load_calibrated
+from calibcli.pinocchio_q import configuration_map
 from calibcli.run import load_context
 from stages.export_urdf import run_export
 
@@ -65,16 +66,9 @@ def pinocchio_markers(path, ctx, Q):
     assert all(f < pm.nframes for f in frames)
     root = pm.getFrameId("tracker")
     out = np.zeros((len(Q), len(frames), 3))
+    full = configuration_map(pm, ctx.model.joint_names)
     for i, q in enumerate(Q):
-        qf = pin.neutral(pm)
-        for name, v in zip(ctx.model.joint_names, q):
-            jid = pm.getJointId(name)
-            k = pm.joints[jid].idx_q
-            if pm.nqs[jid] == 2:
-                qf[k], qf[k + 1] = np.cos(v), np.sin(v)
-            else:
-                qf[k] = v
-        pin.framesForwardKinematics(pm, data, qf)
+        pin.framesForwardKinematics(pm, data, full(q))
         T_root = data.oMf[root]
         for j, f in enumerate(frames):
             out[i, j] = (T_root.inverse() * data.oMf[f]).translation
