@@ -246,10 +246,12 @@ def greedy_logdet(design: Design, count: int, start: np.ndarray | None = None,
                   cands: Candidates | None = None, first: np.ndarray | None = None) -> LogDetState:
     """Sequential D-optimal build: from `start` (default none), add the candidate of largest log det gain.
 
-    Exact over all candidates, lazily: log det gains only shrink as the set grows (submodularity),
-    so a gain scored earlier bounds it now; each step rescores the best bounds until the top one
-    is fresh. `first` are the gains under the bare ridge (computed when not given), a valid bound
-    from any start. Starts from a tiny ridge (so the first poses have a gain), dropped once full.
+    Over all candidates, lazily: log det gains only shrink as the set grows (submodularity), so a
+    gain scored earlier bounds it now, and so does the trace bound; each step rescores the best
+    bounds until a fresh gain beats every bound left (exact greedy), scoring at most
+    LogDetState.SHORTLIST (then the best fresh one is taken). `first` are the gains under the bare
+    ridge (computed when not given), a valid bound from any start. Starts from a tiny ridge (so
+    the first poses have a gain), dropped once the set is full.
     """
     st = LogDetState(design, np.array([], dtype=int), ridge=_ridge(design), cands=cands)
     ub = st.gains(np.arange(design.n)) if first is None else first.copy()
@@ -259,17 +261,25 @@ def greedy_logdet(design: Design, count: int, start: np.ndarray | None = None,
     ub[st.member] = -np.inf
     while st.member.sum() < count:
         fresh[:] = False
+        scored, traced = 0, False
         while True:
             rest = np.where(fresh, -np.inf, ub)
-            done = np.where(fresh, ub, -np.inf)
-            if fresh.any() and done.max() >= rest.max():
-                break  # a fresh gain beats every (stale) bound
+            if fresh.any() and ub[fresh].max() >= rest.max():
+                break  # a fresh gain beats every bound left: the exact greedy choice
+            if scored >= st.SHORTLIST:
+                break
+            if scored and not traced:  # the stale gains did not settle it: tighten with the trace bound
+                ub = np.where(fresh, ub, np.minimum(ub, st.cands.bounds(st.Ainv)))
+                ub[st.member] = -np.inf
+                traced = True
+                continue
             top = np.argpartition(-rest, min(st.BATCH, design.n - 1))[: st.BATCH]
             top = top[np.isfinite(rest[top])]
             if not len(top):
                 break
             ub[top] = st.gains(top)
             fresh[top] = True
+            scored += len(top)
         x = int(np.argmax(np.where(fresh, ub, -np.inf)))
         st.add(x)
         ub[x] = -np.inf

@@ -118,3 +118,31 @@ def run_model(run: Path, cell_path: Path, seed: int = 0, configurations: int = 6
     path = write_yaml(run / MODEL, "calib/model", body, {"cell": cell.path, "urdf": urdf_file})
     log.info("model: %d of %d geometric parameters identifiable", len(kept), len(geometric))
     return ModelResult(path, model, result, dict(counts))
+
+
+def ensure_model(run: Path | None, cell: Path | None) -> Path:
+    """The run folder a later stage works in: RUN, or runs/<cell name>/ for `--cell CELL`.
+
+    With a cell, RUN/model.yaml is (re)built when it is missing or outdated by the cell; a run
+    made from another cell is refused rather than silently switched.
+    """
+    from calibcli.artifacts import input_path, read_yaml
+    from calibcli.run import default_run, load_context
+
+    folder = default_run(cell, run)
+    if cell is None:
+        return folder
+    path = folder / MODEL
+    if path.exists():
+        doc = read_yaml(path, "calib/model", rerun=f"calib model {folder} --cell {cell}", check_inputs=False)
+        recorded = input_path(path, doc, "cell")
+        if recorded != Path(cell).resolve():
+            raise CalibError(f"belongs to cell {recorded}, not {Path(cell).resolve()}; give that cell, or "
+                             "another run folder", path)
+        try:
+            load_context(folder)
+            return folder
+        except CalibError:
+            log.warning("%s is outdated by %s: rebuilding it", path, cell)
+    run_model(folder, cell)
+    return folder

@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 
 from calibcli.app import COMMANDS, app
 from calibcli.artifacts import input_sha256, sha256_file
+from calibcli.cell import load_cell
 from calibcli.errors import CalibError
 from calibcli.run import load_context
 from calibcli.schemas import SCHEMA_DIR, validate
@@ -215,3 +216,20 @@ def test_example_cells(runner, tmp_path, robot, total, split):
     ok(run_model(runner, tmp_path / f"{robot}-dh", dh))
     ident_dh = load(tmp_path / f"{robot}-dh" / "model.yaml")["identifiability"]
     assert ident_dh["rank"] == total and ident_dh["identifiable"] == ident["identifiable"]
+
+
+def test_later_stages_take_the_cell_instead_of_a_run(runner, tmp_path, small_cell, monkeypatch):
+    """`calib measure --cell C` works in runs/<cell name>/ and builds the model first; a run made
+    from another cell is refused."""
+    monkeypatch.chdir(tmp_path)
+    ok(runner.invoke(app, ["measure", "--cell", str(small_cell), "--poses", "25"]))
+    run = tmp_path / "runs" / load_cell(small_cell).name
+    assert (run / "model.yaml").is_file() and (run / "measurements" / "calibration.csv").is_file()
+    ok(runner.invoke(app, ["identify", "--cell", str(small_cell)]))
+    assert (run / "identified.yaml").is_file()
+    other = tmp_path / "other" / "cell.yaml"
+    other.parent.mkdir()
+    other.write_text(small_cell.read_text().replace(f"urdf: {load_cell(small_cell).urdf_path.name}",
+                                                    f"urdf: {load_cell(small_cell).urdf_path}"))
+    result = runner.invoke(app, ["identify", str(run), "--cell", str(other)])
+    assert result.exit_code == 1 and "belongs to cell" in result.stderr

@@ -12,11 +12,15 @@ from ..console import print_table, stage_command
 
 @stage_command
 def command(
-    run: Path = typer.Argument(..., help="Run folder with identified.yaml."),
+    run: Optional[Path] = typer.Argument(None, help="Run folder with identified.yaml. Default: runs/<cell name>/ with --cell."),
+    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Where to write the URDF (default RUN/calibrated.urdf)."),
 ) -> None:
     """Write the calibrated URDF (any URDF consumer loads it) and corrections.yaml."""
     from stages.export_urdf import run_export
+    from stages.model import ensure_model
+
+    run = ensure_model(run, cell)
 
     res = run_export(run, out)
     rows = []

@@ -16,7 +16,8 @@ def _groups(text: Optional[str]) -> tuple[str, ...]:
 
 @stage_command
 def command(
-    run: Path = typer.Argument(..., help="Run folder with model.yaml and measurements/calibration.csv."),
+    run: Optional[Path] = typer.Argument(None, help="Run folder with model.yaml and measurements/calibration.csv. Default: runs/<cell name>/ with --cell."),
+    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
     solver: str = typer.Option("gauss-newton", help="gauss-newton, levenberg-marquardt, gradient-descent or svd."),
     model: str = typer.Option("geometric", help="geometric[+compliance][+backlash]."),
     fix: Optional[str] = typer.Option(None, help="Groups to hold at nominal, comma separated "
@@ -29,6 +30,9 @@ def command(
 ) -> None:
     """Identify the robot's parameters from the calibration measurements."""
     from stages.identify import IdentifyOptions, run_identify
+    from stages.model import ensure_model
+
+    run = ensure_model(run, cell)
 
     res = run_identify(run, IdentifyOptions(solver, model, _groups(fix), _groups(free), max_iterations, tol,
                                             reject_sigma))

@@ -16,7 +16,8 @@ LIVE = "Live robot (--driver exec)"
 
 @stage_command
 def command(
-    run: Path = typer.Argument(..., help="Run folder (made by `calib model`)."),
+    run: Optional[Path] = typer.Argument(None, help="Run folder (made by `calib model`). Default: runs/<cell name>/ with --cell."),
+    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
     driver: str = typer.Option("sim", "--driver", "-d", help="sim, csv, rosbag, exec, or a plugin's name."),
     set_name: str = typer.Option("calibration", "--set", help="calibration or verification."),
     poses: Optional[int] = typer.Option(None, help="Random poses inside the joint ranges instead of the selection."),
@@ -42,6 +43,9 @@ def command(
 ) -> None:
     """Measure the planned poses (or import a file): one synchronised row per pose, resumable."""
     from stages.measure import run_measure
+    from stages.model import ensure_model
+
+    run = ensure_model(run, cell)
 
     options = {"noise": noise, "dropouts": dropouts, "outliers": outliers, "compliance": compliance,
                "backlash": backlash, "placement_error": placement_error, "rotation_error": rotation_error,

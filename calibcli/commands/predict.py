@@ -12,12 +12,16 @@ from ..console import stage_command
 
 @stage_command
 def command(
-    run: Path = typer.Argument(..., help="Run folder with identified.yaml."),
+    run: Optional[Path] = typer.Argument(None, help="Run folder with identified.yaml. Default: runs/<cell name>/ with --cell."),
+    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
     file: Path = typer.Option(..., "--file", "-f", help="CSV with q_<joint> columns, rows in visiting order."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output CSV (default RUN/predictions.csv)."),
 ) -> None:
     """Predict marker positions and tool poses (tracker frame) with the full identified model."""
+    from stages.model import ensure_model
     from stages.predict import run_predict
+
+    run = ensure_model(run, cell)
 
     res = run_predict(run, file, out)
     typer.echo(f"{res.path}: {res.rows} rows")

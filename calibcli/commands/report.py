@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Optional
 
 import typer
 
@@ -11,11 +12,15 @@ from ..console import stage_command
 
 @stage_command
 def command(
-    run: Path = typer.Argument(..., help="Run folder; every artifact in it is optional."),
+    run: Optional[Path] = typer.Argument(None, help="Run folder; every artifact in it is optional. Default: runs/<cell name>/ with --cell."),
+    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
     plots: bool = typer.Option(True, help="Draw the figures (report/*.png)."),
 ) -> None:
     """Write RUN/report/index.html: one page on the whole run (send the report/ folder as is)."""
+    from stages.model import ensure_model
     from stages.report import run_report
+
+    run = ensure_model(run, cell)
 
     res = run_report(run, plots=plots)
     for n in res.notes:

@@ -40,7 +40,8 @@ def parse_per_joint(value: Optional[str]) -> int | dict[str, int] | None:
 
 @stage_command
 def command(
-    run: Path = typer.Argument(..., help="Run folder (made by `calib model`)."),
+    run: Optional[Path] = typer.Argument(None, help="Run folder (made by `calib model`). Default: runs/<cell name>/ with --cell."),
+    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
     per_joint: Optional[str] = typer.Option(None, "--per-joint", help="Grid points per joint (5 splits each range "
                                             "into 4 intervals), or JOINT=N,... (default: cell sampling.per_joint)."),
     random: Optional[int] = typer.Option(None, "--random", help="Draw N uniform random configurations instead of a grid."),
@@ -51,7 +52,10 @@ def command(
     plot: bool = typer.Option(True, "--plot/--no-plot", help="Draw report/samples.png."),
 ) -> None:
     """Sample joint configurations, drop colliding / out-of-workspace / unseen ones, write samples.csv."""
+    from stages.model import ensure_model
     from stages.sample import run_sample
+
+    run = ensure_model(run, cell)
 
     res = run_sample(run, per_joint=parse_per_joint(per_joint), random=random, seed=seed, margin=margin,
                      ranges=parse_ranges(ranges), threads=threads, plot=plot)

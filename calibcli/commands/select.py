@@ -12,7 +12,8 @@ from ..console import print_table, stage_command
 
 @stage_command
 def command(
-    run: Path = typer.Argument(..., help="Run folder (with samples.csv from `calib sample`)."),
+    run: Optional[Path] = typer.Argument(None, help="Run folder (with samples.csv from `calib sample`). Default: runs/<cell name>/ with --cell."),
+    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
     count: Optional[int] = typer.Option(None, "--count", "-n", help="Poses to choose (default: twice the "
                                         "identifiable parameters; verification: as many as parameters)."),
     method: str = typer.Option("greedy", help="greedy (DETMAX exchange), anneal, genetic or random."),
@@ -30,7 +31,10 @@ def command(
     travel_metric: str = typer.Option("l1", "--travel-metric", help="l1 (total joint motion) or max (largest joint move)."),
 ) -> None:
     """Choose the poses to measure, order them to cut travel, write selection.csv."""
+    from stages.model import ensure_model
     from stages.select import run_select
+
+    run = ensure_model(run, cell)
 
     res = run_select(run, count=count, method_name=method, criterion_name=criterion, iterations=iterations,
                      seed=seed, set_name=set_name, poses_file=poses, candidates=candidates, approach=approach,

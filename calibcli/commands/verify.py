@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Optional
 
 import typer
 
@@ -11,13 +12,17 @@ from ..console import print_table, stage_command
 
 @stage_command
 def command(
-    run: Path = typer.Argument(..., help="Run folder with identified.yaml and measurements/verification.csv."),
+    run: Optional[Path] = typer.Argument(None, help="Run folder with identified.yaml and measurements/verification.csv. Default: runs/<cell name>/ with --cell."),
+    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
     plot: bool = typer.Option(True, help="Write report/verification.png."),
     reregister: bool = typer.Option(False, help="Re-register the tracker -> base transform on the verification "
                                     "set (when the tracker moved since calibration)."),
 ) -> None:
     """Errors of the nominal and the calibrated model on separate verification poses."""
+    from stages.model import ensure_model
     from stages.verify import run_verify
+
+    run = ensure_model(run, cell)
 
     res = run_verify(run, plot=plot, reregister=reregister)
     d = res.doc
