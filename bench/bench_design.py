@@ -3,7 +3,8 @@
 Rows: sampling time (UR10e 5^6, Panda 5^7, with obstacles), selection time (greedy exchange,
 150 iterations, 90 poses from the UR10e samples), O1 against a random draw of the same size,
 travel saved by ordering, and, through the `calib` CLI with the simulated driver, the verification
-error of selected vs random poses averaged over seeds ("n/a" while measure/identify are not built).
+error (and the error against the simulator's noise-free truth) of selected vs random poses at the
+default count and at 30 poses, averaged over seeds ("n/a" while measure/identify are not built).
 
 Run alone: `python bench/bench_design.py [--seeds N]`; `bench/run_all.py` collects `rows()`.
 """
@@ -102,42 +103,54 @@ def _verification_error(run: Path) -> float:
     return float(doc["calibrated"]["rms"])
 
 
-def identify_comparison(cell: Path, tmp: Path, seeds: int) -> list[Row]:
-    """Selected vs random poses of the same count: verification RMS after identification, per seed."""
-    label = "verification RMS, selected vs random (mm)"
-    errors: dict[str, list[float]] = {"greedy": [], "random": []}
-    truth: dict[str, list[float]] = {"greedy": [], "random": []}
-    for seed in range(seeds):
-        for design in errors:
-            run = tmp / f"cmp_{design}_{seed}"
-            calib("model", run, "--cell", cell)
-            calib("sample", run, "--no-plot")
-            extra = ["--iterations", "1"] if design == "random" else []
-            calib("select", run, "--method", design, "--seed", seed, *extra)
-            poses = tmp / f"verify_{seed}.csv"
-            if not poses.exists():  # the same verification poses for both designs
-                from calibcli.artifacts import read_csv
+def identify_comparison(cell: Path, tmp: Path, seeds: int, counts: tuple[int | None, ...] = (None, 30)) -> list[Row]:
+    """Selected vs random poses of the same count, at the default count (2x the identifiable
+    parameters) and at a small one: verification RMS (against noisy measurements) and the error
+    against the simulator's noise-free truth, each averaged over `seeds` seeds. Both designs of a
+    seed are verified on the same 30 random poses."""
+    out = []
+    for count in counts:
+        tag = "default count" if count is None else f"{count} poses"
+        errors: dict[str, list[float]] = {"greedy": [], "random": []}
+        truth: dict[str, list[float]] = {"greedy": [], "random": []}
+        for seed in range(seeds):
+            for design in errors:
+                run = tmp / f"cmp_{count or 'default'}_{design}_{seed}"
+                calib("model", run, "--cell", cell)
+                calib("sample", run, "--no-plot")
+                extra = ["--iterations", "1"] if design == "random" else []
+                if count is not None:
+                    extra += ["--count", count]
+                calib("select", run, "--method", design, "--seed", seed, *extra)
+                poses = tmp / f"verify_{seed}.csv"
+                if not poses.exists():  # the same verification poses for every design and count
+                    from calibcli.artifacts import read_csv
 
-                _, frame = read_csv(run / "samples.csv", "calib/samples", "calib sample")
-                pick = np.random.default_rng([seed, 17]).choice(len(frame), size=30, replace=False)
-                frame.iloc[np.sort(pick), 1:].to_csv(poses, index=False)
-            calib("select", run, "--set", "verification", "--poses", poses)
-            for args in (["measure", run, "--driver", "sim", "--seed", seed],
-                         ["measure", run, "--driver", "sim", "--set", "verification", "--seed", seed],
-                         ["identify", run], ["verify", run]):
-                out = calib(*args, check=False)
-                if out.returncode == NOT_BUILT:
-                    return [Row("identify", label, f"n/a (needs {args[0]})", "selected < random", None)]
-                if out.returncode != 0:
-                    raise RuntimeError(f"calib {' '.join(map(str, args))}: {out.stderr.strip()}")
-            errors[design].append(_verification_error(run))
-            truth[design].append(_truth_error(run))
-    sel, rnd = float(np.mean(errors["greedy"])), float(np.mean(errors["random"]))
-    tsel, trnd = float(np.mean(truth["greedy"])), float(np.mean(truth["random"]))
-    return [Row("identify", f"{label}, mean of {seeds} seeds", f"{1e3 * sel:.4f} vs {1e3 * rnd:.4f}",
-                "selected < random", sel < rnd),
-            Row("identify", "error vs sim truth (no noise), selected vs random (mm)", f"{1e3 * tsel:.4f} vs {1e3 * trnd:.4f}",
-                "selected < random", tsel < trnd)]
+                    _, frame = read_csv(run / "samples.csv", "calib/samples", "calib sample")
+                    pick = np.random.default_rng([seed, 17]).choice(len(frame), size=30, replace=False)
+                    frame.iloc[np.sort(pick), 1:].to_csv(poses, index=False)
+                calib("select", run, "--set", "verification", "--poses", poses)
+                for args in (["measure", run, "--driver", "sim", "--seed", seed],
+                             ["measure", run, "--driver", "sim", "--set", "verification", "--seed", seed],
+                             ["identify", run], ["verify", run]):
+                    res = calib(*args, check=False)
+                    if res.returncode == NOT_BUILT:
+                        return out + [Row("identify", f"verification error, selected vs random ({tag})",
+                                          f"n/a (needs {args[0]})", "selected < random", None)]
+                    if res.returncode != 0:
+                        raise RuntimeError(f"calib {' '.join(map(str, args))}: {res.stderr.strip()}")
+                errors[design].append(_verification_error(run))
+                truth[design].append(_truth_error(run))
+        sel, rnd = float(np.mean(errors["greedy"])), float(np.mean(errors["random"]))
+        tsel, trnd = float(np.mean(truth["greedy"])), float(np.mean(truth["random"]))
+        print(f"  {tag}: verification RMS per seed, selected {[round(1e3 * e, 4) for e in errors['greedy']]} "
+              f"random {[round(1e3 * e, 4) for e in errors['random']]} mm; vs truth selected "
+              f"{[round(1e3 * e, 4) for e in truth['greedy']]} random {[round(1e3 * e, 4) for e in truth['random']]} mm")
+        out += [Row("identify", f"verification RMS, selected vs random ({tag}, mean of {seeds} seeds) (mm)",
+                    f"{1e3 * sel:.4f} vs {1e3 * rnd:.4f}", "selected < random", sel < rnd),
+                Row("identify", f"error vs sim truth (no noise), selected vs random ({tag}) (mm)",
+                    f"{1e3 * tsel:.4f} vs {1e3 * trnd:.4f}", "selected < random", tsel < trnd)]
+    return out
 
 
 def rows(seeds: int = 3) -> list[Row]:

@@ -21,6 +21,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help texts hold units like [m]: print them, do not read them as markup
 )
 
 # (name, module under calibcli.commands); modules import their heavy dependencies lazily.

@@ -41,16 +41,20 @@ def dump_yaml(doc: Any, width: int = 120) -> str:
     return yaml.dump(_plain(doc), Dumper=_Dumper, sort_keys=False, default_flow_style=None, width=width)
 
 
+VOLATILE_LINES = (b"created: ", b"# created: ", b"timing: ", b"# timing: ")
+
+
 def sha256_file(path: str | Path) -> str:
-    """sha256 of a file's content, leaving out an artifact's own `created:` header line.
+    """sha256 of a file's content, leaving out an artifact's `created:` and `timing:` lines.
 
     So a stage rerun that produces the same result keeps the same hash, and the artifacts
-    made from it stay valid (the Makefile and measured data rely on this).
+    made from it stay valid (the Makefile and measured data rely on this). Stages write their
+    durations as one flow-style `timing: {...}` line for this reason.
     """
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for line in f:
-            if not (line.startswith(b"created: ") or line.startswith(b"# created: ")):
+            if not line.startswith(VOLATILE_LINES):
                 h.update(line)
     return h.hexdigest()
 
@@ -185,8 +189,8 @@ def write_csv(path: str | Path, schema: str, frame, inputs: dict[str, Path],
     return path
 
 
-def split_csv_header(text: str) -> tuple[dict[str, Any], str]:
-    """Split a CSV artifact's text into its YAML header and the CSV body."""
+def split_csv_header(text: str, path: str | Path | None = None) -> tuple[dict[str, Any], str]:
+    """Split a CSV artifact's text into its YAML header and the CSV body (`path` names errors)."""
     head, body = [], []
     lines = text.splitlines(keepends=True)
     i = 0
@@ -194,8 +198,14 @@ def split_csv_header(text: str) -> tuple[dict[str, Any], str]:
         head.append(lines[i][2:] if lines[i].startswith("# ") else lines[i][1:])
         i += 1
     body = lines[i:]
-    header = load_yaml_text("".join(head)) if head else {}
-    return (header or {}), "".join(body)
+    try:
+        header = load_yaml_text("".join(head)) if head else {}
+    except yaml.YAMLError:
+        raise CalibError(f"its '#' header (lines 1-{len(head)}) is not valid YAML; the file was edited "
+                         "or cut: restore it or remake it", path) from None
+    if not isinstance(header, dict):
+        raise CalibError(f"its '#' header (lines 1-{len(head)}) is not a calib header", path)
+    return header, "".join(body)
 
 
 def read_csv(path: str | Path, schema: str, rerun: str, check_inputs: bool = True):
@@ -205,7 +215,7 @@ def read_csv(path: str | Path, schema: str, rerun: str, check_inputs: bool = Tru
     path = Path(path)
     if not path.is_file():
         raise CalibError(f"not found; run `{rerun}` first", path)
-    header, body = split_csv_header(path.read_text(encoding="utf-8"))
+    header, body = split_csv_header(path.read_text(encoding="utf-8"), path)
     if check_inputs:
         check_header(path, header, schema, rerun)
     frame = pd.read_csv(io.StringIO(body)) if body.strip() else pd.DataFrame()

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .artifacts import read_yaml
+from .errors import CalibError
 from .kinematics import KinematicModel
 from .run import IDENTIFIED, RunContext
 
@@ -44,7 +45,13 @@ class CalibratedRobot:
 def load_calibrated(ctx: RunContext, path: Path | None = None) -> CalibratedRobot:
     path = path or ctx.run / IDENTIFIED
     doc = read_yaml(path, "calib/identified", rerun=f"calib identify {ctx.run}")
-    T = np.array(doc["tracker_to_base"]["matrix"], float)
-    terms = doc["model"].split("+")
-    return CalibratedRobot(ctx, ctx.model.with_base(T), np.array(doc["theta"], float),
-                           "compliance" in terms, "backlash" in terms)
+    try:
+        T = np.array(doc["tracker_to_base"]["matrix"], float)
+        theta = np.array(doc["theta"], float)
+        terms = str(doc["model"]).split("+")
+    except (KeyError, TypeError, ValueError):
+        raise CalibError(f"lacks a valid tracker_to_base, theta or model; rerun `calib identify {ctx.run}`", path) from None
+    if T.shape != (4, 4) or theta.shape != (ctx.model.n_params,) or not np.all(np.isfinite(theta)):
+        raise CalibError(f"does not fit this run's model ({ctx.model.n_params} parameters); rerun "
+                         f"`calib identify {ctx.run}`", path)
+    return CalibratedRobot(ctx, ctx.model.with_base(T), theta, "compliance" in terms, "backlash" in terms)

@@ -143,6 +143,9 @@ def load_cell(path: str | Path) -> Cell:
     markers: dict[str, np.ndarray | None] = {}
     for mname, value in raw["markers"].items():
         markers[str(mname)] = None if value == "unknown" else np.asarray(value, dtype=float)
+        if markers[str(mname)] is not None and not np.all(np.isfinite(markers[str(mname)])):
+            raise CalibError("a marker position must be finite numbers [m]; write `unknown` to have it estimated",
+                             path, f"field markers.{mname}")
     tool = raw.get("tool", {})
     tracker = raw.get("tracker", {})
     noise = float(tracker.get("noise", 1e-4))

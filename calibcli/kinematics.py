@@ -1,7 +1,9 @@
 """The error-parametrised kinematic chain: marker positions in the tracker frame and their Jacobian.
 
 p_ij = T_tb exp(d_b) * prod_k [M_k exp(d_k) Motion_k(q_eff)] * m_j, batched over poses i and
-markers j; q_eff = q + c * tau_gravity(q) + b * approach_direction (compliance, backlash).
+markers j; q_eff = q - c * tau_gravity(q) - b * approach_direction (compliance, backlash): with
+c, b > 0 the link sags away from the torque its joint holds against gravity (tau_gravity, what
+Pinocchio's generalized gravity gives) and lags behind its direction of travel by the half play b.
 """
 
 from __future__ import annotations
@@ -39,6 +41,10 @@ class KinematicModel:
     upper: np.ndarray
     marker_names: tuple[str, ...]
     parameters: tuple[Parameter, ...]
+    bounded: tuple[bool, ...] = ()  # False: a continuous joint, its range only a sampling range
+
+    def is_bounded(self, j: int) -> bool:
+        return not self.bounded or self.bounded[j]
 
     @property
     def n_params(self) -> int:
@@ -86,13 +92,13 @@ class KinematicModel:
 
     def effective_joints(self, theta: np.ndarray, Q: np.ndarray, tau: np.ndarray | None = None,
                          direction: np.ndarray | None = None) -> np.ndarray:
-        """Joint values after compliance (c * tau) and backlash (b * approach direction)."""
+        """Link-side joint values: the encoder's q less compliance (c * tau) and backlash (b * approach side)."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         out = Q.copy()
         if tau is not None:
-            out = out + theta[self.compliance_slice] * tau
+            out = out - theta[self.compliance_slice] * tau
         if direction is not None:
-            out = out + theta[self.backlash_slice] * direction
+            out = out - theta[self.backlash_slice] * direction
         return out
 
     def _propagate(self, theta: np.ndarray, Qeff: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
@@ -149,9 +155,9 @@ class KinematicModel:
         for j in range(nm):
             J[:, j, :, ms.start + 3 * j: ms.start + 3 * j + 3] = T[:, :3, :3]
         if tau is not None:
-            J[..., self.compliance_slice] = dq * tau[:, None, None, :]
+            J[..., self.compliance_slice] = -dq * tau[:, None, None, :]
         if direction is not None:
-            J[..., self.backlash_slice] = dq * direction[:, None, None, :]
+            J[..., self.backlash_slice] = -dq * direction[:, None, None, :]
         return J
 
 
@@ -184,7 +190,7 @@ def build_model(urdf: Urdf, base_link: str, tool_link: str, markers: list[str],
     ranges = ranges or {}
     placements = [Placement("base", np.eye(4), None, np.zeros(3), None)]
     params: list[Parameter] = placement_parameters("base", None, None)
-    lower, upper, types = [], [], []
+    lower, upper, types, bounded = [], [], [], []
     for j in chain:
         if j.name in selected:
             motion = "prismatic" if j.type == "prismatic" else "revolute"
@@ -197,6 +203,7 @@ def build_model(urdf: Urdf, base_link: str, tool_link: str, markers: list[str],
                 raise CalibError(f"range lower {lower[-1]} > upper {upper[-1]} (URDF limit, or the "
                                  "override in the cell's joints)", urdf.path, f"joint '{j.name}'")
             types.append(motion)
+            bounded.append(j.type != "continuous" or lo is not None or hi is not None)
         else:
             motion, ax, idx = None, None, None
         placements.append(Placement(j.name, j.origin, motion, j.axis, idx))
@@ -205,4 +212,4 @@ def build_model(urdf: Urdf, base_link: str, tool_link: str, markers: list[str],
         params += marker_parameters(m)
     params += joint_term_parameters(selected, types)
     return KinematicModel(tuple(placements), tuple(selected), tuple(types), np.array(lower),
-                          np.array(upper), tuple(markers), tuple(params))
+                          np.array(upper), tuple(markers), tuple(params), tuple(bounded))

@@ -91,7 +91,7 @@ class MeasurementLog:
             raw = raw[: raw.rfind(b"\n") + 1]
             with open(self.path, "r+b") as f:
                 f.truncate(len(raw))
-        old, body = split_csv_header(raw.decode("utf-8"))
+        old, body = split_csv_header(raw.decode("utf-8"), self.path)
         for key in ("driver", "set"):
             if old.get(key) != header.get(key):
                 raise CalibError(f"holds a '{old.get('set')}' campaign of driver '{old.get('driver')}'; "
@@ -99,7 +99,8 @@ class MeasurementLog:
         if old.get("plan") != header.get("plan"):
             raise CalibError("was started from another plan (the selection changed since); "
                              "use --restart to measure the new plan", self.path)
-        if body.strip().splitlines()[0].split(",") != columns(self.joints, self.markers):
+        lines = body.strip().splitlines()
+        if not lines or lines[0].split(",") != columns(self.joints, self.markers):
             raise CalibError("its columns do not match the model's joints and markers; use --restart", self.path)
         frame = read_frame(self.path, body, self.joints, self.markers)
         self.done = dict(zip(frame["pose"], frame["status"]))
@@ -175,7 +176,7 @@ def load_measurements(path: Path, joints: list[str], markers: list[str], rerun: 
     path = Path(path)
     if not path.is_file():
         raise CalibError(f"not found; run `{rerun}` first", path)
-    header, body = split_csv_header(path.read_text(encoding="utf-8"))
+    header, body = split_csv_header(path.read_text(encoding="utf-8"), path)
     if header.get("schema") != "calib/measurements":
         raise CalibError(f"is not a calib measurement file (schema {header.get('schema')!r}); "
                          "import it with `calib measure RUN --driver csv --file F`", path)
@@ -192,4 +193,12 @@ def load_measurements(path: Path, joints: list[str], markers: list[str], rerun: 
     if len(frame) and not np.all(np.isfinite(Q)):
         row, col = np.argwhere(~np.isfinite(Q))[0]
         raise CalibError("joint value is missing", path, f"pose {frame['pose'].iloc[row]}, column q_{joints[col]}")
+    blank = np.isnan(P)
+    bad = (blank.any(axis=2) & ~blank.all(axis=2)) | np.isinf(P).any(axis=2)
+    if bad.any():
+        row, k = np.argwhere(bad)[0]
+        axis = "xyz"[int(np.argmax(~np.isfinite(P[row, k])))]
+        raise CalibError(f"marker {markers[k]} is partly blank or infinite: give all three coordinates, or "
+                         "leave all three blank when it was not seen", path,
+                         f"pose {frame['pose'].iloc[row]}, column {markers[k]}_{axis}")
     return MeasurementSet(path, header, list(frame["pose"]), Q, P, np.nan_to_num(D), S)

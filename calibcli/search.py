@@ -8,7 +8,9 @@ by log det(I - G_x). Scoring every candidate exactly costs N k P^2; the searches
 candidates by a cheap, exact upper bound and score exactly only those whose bound can still win:
 with t_x = tr G_x = <A^-1, J_x^T J_x> (one matrix-vector product against the candidates' packed
 J_x^T J_x, precomputed once per design) and concavity of log, log det(I + G_x) <= k log(1 + t_x / k).
-So "the best candidate" below is always the best of ALL candidates, found at a fraction of the cost.
+Near an optimum that bound is tight (a few % above the exact gain), so scoring the best
+LogDetState.SHORTLIST bounds exactly, stopping early once no bound left can win, finds the best of
+all N candidates in practice at a fraction of the cost (exactly so whenever it stops early).
 """
 
 from __future__ import annotations
@@ -61,6 +63,8 @@ class Candidates:
     """Per-design precomputation for the bound: every candidate's J_x^T J_x, packed (N, P(P+1)/2).
 
     Off-diagonal entries are doubled, so <S, J_x^T J_x> for a symmetric S is packed @ S[triu].
+    Stored in float32: the bounds only rank candidates for exact scoring (memory-bound product,
+    half the bytes); a relative slack covers the rounding.
     """
 
     CHUNK = 2048
@@ -70,19 +74,26 @@ class Candidates:
         p = design.p
         self.iu = np.triu_indices(p)
         w = np.where(self.iu[0] == self.iu[1], 1.0, 2.0)
-        self.packed = np.empty((design.n, len(w)))
+        self.rows = np.arange(design.n)
+        self.packed = np.empty((design.n, len(w)), dtype=np.float32)
         for s in range(0, design.n, self.CHUNK):
-            b = design.blocks[s:s + self.CHUNK]
+            b = design.blocks[s:s + self.CHUNK].astype(np.float32)
             self.packed[s:s + len(b)] = np.matmul(np.swapaxes(b, 1, 2), b)[:, self.iu[0], self.iu[1]] * w
+
+    def restrict(self, rows: np.ndarray) -> "Candidates":
+        """The same for the candidates `rows` only (a copy: products over it read less memory)."""
+        sub = object.__new__(Candidates)
+        sub.d, sub.iu, sub.rows, sub.packed = self.d, self.iu, np.asarray(rows), self.packed[rows]
+        return sub
 
     def bounds(self, Sinv: np.ndarray) -> np.ndarray:
         """(N, m) upper bounds of log det(I + J_x S J_x^T) for each of m symmetric S (m, P, P) (or one)."""
         one = Sinv.ndim == 2
         S = Sinv[None] if one else Sinv
-        t = self.packed @ S[:, self.iu[0], self.iu[1]].T
+        v = np.ascontiguousarray(S[:, self.iu[0], self.iu[1]].T, dtype=np.float32)
+        t = (self.packed @ v).astype(float)
         k = self.d.blocks.shape[1]
-        ub = k * np.log1p(np.clip(t, 0.0, None) / k)
-        ub = ub * (1 + 1e-9) + 1e-12  # round-off slack: a bound, never an underestimate
+        ub = k * np.log1p(np.clip(t, 0.0, None) / k) * (1 + 1e-5) + 1e-9  # slack for float32 rounding
         return ub[:, 0] if one else ub
 
 
@@ -99,7 +110,7 @@ class LogDetState:
 
     REFRESH = 40  # recompute A^-1 from scratch after this many updates (round-off)
     CHUNK = 2048  # candidates per vectorised gain evaluation (bounds memory)
-    BATCH = 64  # candidates scored exactly per round of a bounded search
+    BATCH = 128  # candidates scored exactly per round of a bounded search
     SHORTLIST = 256  # most (candidate, removal) pairs scored exactly per search, best bounds first
 
     def __init__(self, design: Design, members: np.ndarray, ridge: float = 0.0,
@@ -176,11 +187,13 @@ class LogDetState:
         self.member[np.asarray(members, dtype=int)] = True
         self.refresh()
 
-    def best_swaps(self, ys: np.ndarray, offsets: np.ndarray, shortlist: int | None = None) -> tuple[int, int, float]:
+    def best_swaps(self, ys: np.ndarray, offsets: np.ndarray, shortlist: int | None = None,
+                   cands: Candidates | None = None) -> tuple[int, int, float]:
         """The best (x, y, offset_y + gain of x once y is gone) over ALL non-members x and the given y.
 
-        Each y's downdated inverse (A - J_y^T J_y)^-1 comes from Woodbury; every candidate's bound
-        is one product against the packed blocks; exact scores only while a bound can still win.
+        Each y's downdated inverse (A - J_y^T J_y)^-1 comes from Woodbury; every (candidate, y) bound
+        comes from one product against the packed blocks; exact scores, best bounds first, while a
+        bound can still win, of at most `shortlist` pairs.
         Without removals (ys empty, offsets [0]) it is the best add under A^-1.
         """
         k = self.d.blocks.shape[1]
@@ -192,8 +205,9 @@ class LogDetState:
             S = (S + np.swapaxes(S, 1, 2)) / 2
         else:
             S = self.Ainv[None]
-        ub = self.cands.bounds(S) + offsets[None, :]  # (N, m)
-        ub[self.member] = -np.inf
+        cands = self.cands if cands is None else cands
+        ub = cands.bounds(S) + offsets[None, :]  # (rows, m)
+        ub[self.member[cands.rows]] = -np.inf
         flat = ub.ravel()
         cap = min(len(flat), self.SHORTLIST if shortlist is None else shortlist)
         top = np.argpartition(-flat, cap - 1)[:cap] if cap < len(flat) else np.arange(len(flat))
@@ -205,17 +219,18 @@ class LogDetState:
             if not np.isfinite(flat[chunk[0]]) or flat[chunk[0]] <= best[2]:
                 break  # no bound left can beat the best exact score
             xs, js = np.divmod(chunk, m)
-            for j in np.unique(js):
-                sel = xs[js == j]
-                g = _gains_under(self.d, sel, S[j]) + offsets[j]
-                self.evaluations += len(sel)
-                i = int(np.argmax(g))
-                if g[i] > best[2]:
-                    best = (int(sel[i]), int(ys[j]) if len(ys) else -1, float(g[i]))
+            xs = cands.rows[xs]
+            Jb = self.d.blocks[xs]
+            G = np.matmul(np.matmul(Jb, S[js]), np.swapaxes(Jb, 1, 2))
+            g = _logdet_chol(np.eye(k) + G) + offsets[js]
+            self.evaluations += len(xs)
+            i = int(np.argmax(g))
+            if g[i] > best[2]:
+                best = (int(xs[i]), int(ys[js[i]]) if len(ys) else -1, float(g[i]))
         return best
 
-    def best_add(self) -> tuple[int, float]:
-        x, _, g = self.best_swaps(np.array([], dtype=int), np.zeros(1))
+    def best_add(self, cands: Candidates | None = None) -> tuple[int, float]:
+        x, _, g = self.best_swaps(np.array([], dtype=int), np.zeros(1), cands=cands)
         return x, g
 
     def exchange(self, pool: np.ndarray) -> bool:
@@ -239,7 +254,8 @@ class LogDetState:
 
 
 def _ridge(design: Design) -> float:
-    return 1e-6 * float(np.mean(np.sum(design.blocks ** 2, axis=(1, 2)))) / design.p
+    b = design.blocks.reshape(design.n, -1)
+    return 1e-6 * float(np.einsum("ij,ij->", b, b)) / design.n / design.p
 
 
 def greedy_logdet(design: Design, count: int, start: np.ndarray | None = None,
@@ -261,18 +277,13 @@ def greedy_logdet(design: Design, count: int, start: np.ndarray | None = None,
     ub[st.member] = -np.inf
     while st.member.sum() < count:
         fresh[:] = False
-        scored, traced = 0, False
+        scored = 0
         while True:
             rest = np.where(fresh, -np.inf, ub)
             if fresh.any() and ub[fresh].max() >= rest.max():
                 break  # a fresh gain beats every bound left: the exact greedy choice
             if scored >= st.SHORTLIST:
                 break
-            if scored and not traced:  # the stale gains did not settle it: tighten with the trace bound
-                ub = np.where(fresh, ub, np.minimum(ub, st.cands.bounds(st.Ainv)))
-                ub[st.member] = -np.inf
-                traced = True
-                continue
             top = np.argpartition(-rest, min(st.BATCH, design.n - 1))[: st.BATCH]
             top = top[np.isfinite(rest[top])]
             if not len(top):
@@ -320,8 +331,10 @@ class GreedyExchange(SearchMethod):
 
     name, description = "greedy", "Fedorov/DETMAX exchange from greedy D-optimal restarts"
     TOL = 1e-9  # smallest log det rise that counts as an improvement
+    ACTIVE = 1500  # candidates the cheap swap search ranks (re-chosen from all every ACTIVE_EVERY)
+    ACTIVE_EVERY = 10
 
-    def __init__(self, scan: int = 4, excursion: int = 3, restarts: int = 4, seed: int | None = None,
+    def __init__(self, scan: int = 16, excursion: int = 3, restarts: int = 4, seed: int | None = None,
                  sample: int = 512):
         self.scan, self.excursion, self.restarts, self.seed, self.sample = scan, excursion, restarts, seed, sample
 
@@ -343,9 +356,15 @@ class GreedyExchange(SearchMethod):
             runs += 1
             if st.logdet > best_ld:
                 best, best_ld = np.flatnonzero(st.member), st.logdet
+            active, since = None, self.ACTIVE_EVERY
             while it < iterations:
                 it += 1
-                ok = self._step(st)
+                if since >= self.ACTIVE_EVERY:
+                    active, since = self._active(st, cands), 0
+                since += 1
+                ok = self._step(st, cands, active)
+                if ok == "all":  # only the scan of every candidate found it: the active set is stale
+                    since = self.ACTIVE_EVERY
                 if st.logdet > best_ld:
                     best, best_ld = np.flatnonzero(st.member), st.logdet
                 hist.append(0.5 * best_ld)
@@ -357,31 +376,47 @@ class GreedyExchange(SearchMethod):
             evals += st.evaluations
         return SearchResult(best, design.score(best, O1()), it, evals, hist, runs - 1)
 
-    def _step(self, st: LogDetState) -> bool:
-        """One exchange (a swap, or an excursion when no swap helps); False at a local optimum."""
+    def _active(self, st: LogDetState, cands: Candidates) -> Candidates:
+        """The ACTIVE candidates of best bound under the current set (where the next swaps are)."""
+        if cands.d.n <= self.ACTIVE:
+            return cands
+        ub = cands.bounds(st.Ainv)
+        ub[st.member] = -np.inf
+        return cands.restrict(np.sort(np.argpartition(-ub, self.ACTIVE - 1)[: self.ACTIVE]))
+
+    def _step(self, st: LogDetState, cands: Candidates, active: Candidates) -> str:
+        """One exchange (a swap, or an excursion when no swap helps); "" at a local optimum.
+
+        Swaps of the `scan` cheapest members with the active candidates first; failing that, of
+        every member with them; failing that, of every member with every candidate (the Fedorov
+        optimality check). Returns which of those (or the excursion) made the exchange.
+        """
         idx, loss = st.losses()
         m = min(self.scan, len(idx))
         worst = np.argsort(-loss, kind="stable")[:m]
-        x, y, delta = st.best_swaps(idx[worst], loss[worst])
-        if delta <= self.TOL and m < len(idx):
-            x, y, delta = st.best_swaps(idx, loss)
-        if delta > self.TOL:
-            st.add(x)
-            st.remove(y)
-            return True
+        tries = [("active", idx[worst], loss[worst], active), ("members", idx, loss, active),
+                 ("all", idx, loss, cands)]
+        for what, ys, off, pool in tries:
+            if what == "members" and m == len(idx) or what == "all" and pool is active:
+                continue
+            x, y, delta = st.best_swaps(ys, off, cands=pool)
+            if delta > self.TOL:
+                st.add(x)
+                st.remove(y)
+                return what
         saved, before = np.flatnonzero(st.member), st.logdet
         for j in range(2, self.excursion + 1):
             for _ in range(j):
-                st.add(st.best_add()[0])
+                st.add(st.best_add(cands)[0])
             for _ in range(j):
                 idx, loss = st.losses()
                 st.remove(int(idx[int(np.argmax(loss))]))
             if st.logdet > before + self.TOL:
                 st.refresh()
                 if st.logdet > before + self.TOL:
-                    return True
+                    return "all"
             st.set_members(saved)
-        return False
+        return ""
 
     def _generic(self, design, members, crit, rng, iterations):
         S = set(int(i) for i in members)

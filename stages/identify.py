@@ -123,7 +123,7 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
         total_iterations += res.iterations
         theta[free] = x
         err = np.linalg.norm(P - model.markers(theta, Q, tau, direction), axis=2)
-        if opts.reject_sigma <= 0:
+        if opts.reject_sigma <= 0 or rounds == opts.max_rounds:  # every rejection is followed by a solve
             break
         sigma = np.median(err[active]) / CHI3_MEDIAN
         new = active & (err > opts.reject_sigma * sigma)

@@ -38,7 +38,12 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
     robot = load_calibrated(ctx)
     if not joints_file.is_file():
         raise CalibError("joint file not found", joints_file)
-    frame = pd.read_csv(joints_file, comment="#")
+    try:
+        frame = pd.read_csv(joints_file, comment="#")
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise CalibError(f"cannot be read as CSV ({str(exc).strip().splitlines()[-1]})", joints_file) from None
+    if len(frame) == 0:
+        raise CalibError("holds no joint rows", joints_file)
     names = list(ctx.model.joint_names)
     cols = []
     for j in names:

@@ -204,3 +204,12 @@ def test_cell_hash_ignores_driver_settings_but_not_the_robot(tmp_path):
     assert artifacts.input_sha256("cell", cell) == before
     cell.write_text(cell.read_text().replace("0.1", "0.2"))
     assert artifacts.input_sha256("cell", cell) != before
+
+
+def test_stage_durations_do_not_change_the_hash(tmp_path, inputs):
+    a = write_yaml(tmp_path / "a.yaml", "calib/identified", {"x": 1, "timing": {"seconds": 0.25}}, inputs)
+    b = write_yaml(tmp_path / "b.yaml", "calib/identified", {"x": 1, "timing": {"seconds": 3.5}}, inputs)
+    assert "timing: {seconds: 0.25}" in a.read_text()  # one line, as the hashing rule needs
+    assert sha256_file(a) == sha256_file(b)
+    c = write_yaml(tmp_path / "c.yaml", "calib/identified", {"x": 2, "timing": {"seconds": 0.25}}, inputs)
+    assert sha256_file(c) != sha256_file(a)

@@ -136,7 +136,7 @@ def test_compliance_and_backlash_shift_joints(small_urdf):
     tau = rng.normal(size=Q.shape) * 5
     direction = rng.choice([-1.0, 1.0], size=Q.shape)
     got = model.markers(theta, Q, tau, direction)
-    ref = model.markers(theta, Q + c * tau + b * direction)
+    ref = model.markers(theta, Q - c * tau - b * direction)
     np.testing.assert_allclose(got, ref, atol=1e-15)
     np.testing.assert_allclose(model.markers(theta, Q), model.markers(model.zero_theta(MARKERS), Q))
 
@@ -220,3 +220,38 @@ def test_range_overrides(small_urdf):
     Q = random_configurations(model, 200, seed=26)
     assert np.all(Q >= model.lower) and np.all(Q <= model.upper)
     np.testing.assert_array_equal(Q, random_configurations(model, 200, seed=26))
+
+
+def test_gravity_torque_of_a_horizontal_link_is_m_g_l(tmp_path):
+    """One revolute joint about y holding a point mass m at distance l along x: tau = m g l, with
+    the sign Pinocchio's generalized gravity gives (the torque the joint must apply)."""
+    from calibcli.gravity import gravity_torques
+
+    m, length = 2.0, 0.5
+    urdf = f"""<robot name="one"><link name="base"/>
+      <link name="arm"><inertial><origin xyz="{length} 0 0"/><mass value="{m}"/>
+        <inertia ixx="1e-6" iyy="1e-6" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <link name="tool"/>
+      <joint name="j" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="t" type="fixed"><parent link="arm"/><child link="tool"/><origin xyz="{length} 0 0"/></joint>
+    </robot>"""
+    g = 9.81
+    tau = gravity_torques(urdf, "base", "tool", ["j"], np.array([[0.0], [np.pi / 2]]), np.array([0, 0, -g]))
+    # holding the arm horizontal along +x against gravity (-z) takes a torque about -y: tau = -m g l
+    np.testing.assert_allclose(tau[:, 0], [-m * g * length, 0.0], atol=1e-9)
+    # the tool's point mass adds its own moment at the tool frame
+    tau2 = gravity_torques(urdf, "base", "tool", ["j"], np.array([[0.0]]), np.array([0, 0, -g]), tool_mass=1.0)
+    np.testing.assert_allclose(tau2[0, 0], -(m + 1.0) * length * g, atol=1e-9)  # tool frame also at l
+
+
+def test_compliance_and_backlash_move_the_link_against_load_and_travel(small_urdf):
+    """q_link = q - c tau - b side: a positive compliance sags the link away from the holding torque."""
+    model = small_model(small_urdf)
+    theta = model.zero_theta(np.zeros((len(model.marker_names), 3)))
+    theta[model.compliance_slice] = 1e-3
+    theta[model.backlash_slice] = 2e-3
+    Q = np.zeros((1, model.n_joints))
+    tau = np.full((1, model.n_joints), 10.0)
+    side = np.ones((1, model.n_joints))
+    np.testing.assert_allclose(model.effective_joints(theta, Q, tau, side), -(1e-2 + 2e-3))

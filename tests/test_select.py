@@ -96,7 +96,7 @@ def test_lowrank_updates_track_the_exact_log_det():
 
 def test_greedy_build_equals_plain_greedy():
     d = toy_design(n=120)
-    st = greedy_logdet(d, 15, np.random.default_rng(0))  # 120 candidates: every step scores all
+    st = greedy_logdet(d, 15)  # 120 candidates: exact greedy
     ridge = 1e-6 * float(np.mean(np.sum(d.blocks ** 2, axis=(1, 2)))) / d.p
     chosen = []
     for _ in range(15):
@@ -109,7 +109,7 @@ def test_greedy_build_equals_plain_greedy():
 
 def test_exchange_ends_at_a_local_optimum():
     d = toy_design(n=250)
-    res = GreedyExchange(sample=64).select(d, 20, O1(), np.random.default_rng(0), 1000)
+    res = GreedyExchange().select(d, 20, O1(), np.random.default_rng(0), 1000)
     assert res.iterations < 1000  # stopped by convergence, not by the cap
     st = LogDetState(d, res.indices)
     assert not st.exchange(np.arange(d.n))
@@ -132,11 +132,37 @@ def test_methods_pick_distinct_poses_deterministically(name):
 def test_exchange_improves_on_greedy_and_random():
     d = toy_design(n=400)
     crit = O1()
-    build = greedy_logdet(d, 30, np.random.default_rng(0))
+    build = greedy_logdet(d, 30)
     res = GreedyExchange().select(d, 30, crit, np.random.default_rng(0), 150)
     assert res.score >= 0.5 * build.logdet - 1e-9
     assert res.score > random_baseline(d, 30, crit, 0)["max"]
     assert res.iterations <= 150 and res.history == sorted(res.history)
+
+
+def test_exchange_beats_random_by_a_margin_deterministically():
+    d = toy_design(n=400)
+    crit = O1()
+    base = random_baseline(d, 30, crit, 0)
+    a = GreedyExchange().select(d, 30, crit, np.random.default_rng(3), 150)
+    b = GreedyExchange().select(d, 30, crit, np.random.default_rng(3), 150)
+    assert np.array_equal(a.indices, b.indices) and a.score == b.score and a.history == b.history
+    # log O1 well above the median random draw, and above the best of 21 by a wide margin
+    assert a.score - base["value"] > 4.0 and a.score - base["max"] > 3.0
+    assert a.iterations <= 150 and a.restarts >= 1
+
+
+def test_best_swap_matches_brute_force():
+    d = toy_design(n=80)
+    st = LogDetState(d, np.arange(12))
+    idx, loss = st.losses()
+    x, y, delta = st.best_swaps(idx, loss)
+    base = np.linalg.slogdet(d.info(idx))[1]
+    brute = max((np.linalg.slogdet(d.info(np.r_[np.setdiff1d(idx, [yy]), xx]))[1] - base, xx, yy)
+                for yy in idx for xx in np.flatnonzero(~st.member))
+    assert delta == pytest.approx(brute[0], abs=1e-8) and (x, y) == (brute[1], brute[2])
+    xa, ga = st.best_add()
+    gains = st.gains(np.flatnonzero(~st.member))
+    assert ga == pytest.approx(gains.max()) and xa == np.flatnonzero(~st.member)[int(np.argmax(gains))]
 
 
 @pytest.mark.parametrize("name", ["O2", "O3", "O4", "O5"])

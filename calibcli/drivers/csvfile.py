@@ -30,6 +30,8 @@ def check_joint_values(Q: np.ndarray, ctx, path: Path, rows: list[str], columns:
     """Refuse values past the limits (beyond a small tolerance) or that look like degrees."""
     m = ctx.model
     for j in range(m.n_joints):
+        if not m.is_bounded(j):  # a continuous joint may read any angle
+            continue
         lo, hi = m.lower[j], m.upper[j]
         tol = max(LIMIT_TOL_ABS, LIMIT_TOL_REL * (hi - lo))
         bad = np.flatnonzero((Q[:, j] < lo - tol) | (Q[:, j] > hi + tol))
@@ -61,6 +63,32 @@ def _short_row(path: Path, width: int) -> tuple[int, int] | None:
     return None
 
 
+MAP_FIELDS = {"pose": str, "time": str, "joints": dict, "markers": dict, "std": dict, "scale": dict}
+
+
+def check_map(doc: Any, path: Path) -> None:
+    """Refuse a column map of the wrong shape, naming the field (see the module docstring)."""
+    if not isinstance(doc, dict):
+        raise CalibError("a column map is a mapping (pose, time, joints, markers, std, scale)", path)
+    for key, value in doc.items():
+        if key not in MAP_FIELDS:
+            raise CalibError(f"unknown key '{key}'; a map has {', '.join(MAP_FIELDS)}", path, f"field {key}")
+        if not isinstance(value, MAP_FIELDS[key]):
+            raise CalibError(f"must be a {MAP_FIELDS[key].__name__}", path, f"field {key}")
+    for joint, col in doc.get("joints", {}).items():
+        if not isinstance(col, str):
+            raise CalibError("give the column name as text", path, f"field joints.{joint}")
+    for marker, cols in doc.get("markers", {}).items():
+        if not (isinstance(cols, list) and len(cols) == 3 and all(isinstance(c, str) for c in cols)):
+            raise CalibError("give the three column names [x, y, z]", path, f"field markers.{marker}")
+    std = doc.get("std", {})
+    if std and not isinstance(std.get("column"), str):
+        raise CalibError("needs column: <name of the spread column>", path, "field std")
+    for where, value in (("std.scale", std.get("scale", 1.0)), ("scale.length", doc.get("scale", {}).get("length", 1.0))):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise CalibError(f"must be a positive number, got {value!r}", path, f"field {where}")
+
+
 class CsvDriver(Driver):
     """Reads every row of a CSV file; rows are taken in file order as the visiting order."""
 
@@ -79,7 +107,11 @@ class CsvDriver(Driver):
             mp = Path(options["map"])
             if not mp.is_file():
                 raise CalibError("column map not found", mp)
-            self.map = yaml.safe_load(mp.read_text(encoding="utf-8")) or {}
+            try:
+                self.map = yaml.safe_load(mp.read_text(encoding="utf-8")) or {}
+            except yaml.YAMLError as exc:
+                raise CalibError(f"not valid YAML ({getattr(exc, 'problem', exc)})", mp) from None
+            check_map(self.map, mp)
             self.map_path = mp
 
     def meta(self) -> dict[str, Any]:
@@ -101,6 +133,8 @@ class CsvDriver(Driver):
             frame = pd.read_csv(self.path, comment=None, skip_blank_lines=True)
         except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
             raise CalibError(f"cannot be read as CSV ({str(exc).strip().splitlines()[-1]})", self.path) from None
+        if len(frame) == 0:
+            raise CalibError("holds no measurement rows (only the column names)", self.path)
         short = _short_row(self.path, len(frame.columns))
         if short is not None:
             line, n = short
@@ -134,7 +168,7 @@ class CsvDriver(Driver):
                 raise CalibError(f"pose id '{p}' appears twice", self.path, f"row {row_names[i]}, column {pose_col}")
             seen_ids.add(p)
 
-        def numbers(col: str, allow_blank: bool) -> np.ndarray:
+        def numbers(col: str, allow_blank: bool, need: str) -> np.ndarray:
             values = pd.to_numeric(frame[col], errors="coerce").to_numpy(float)
             raw = frame[col]
             text = np.isnan(values) & raw.notna().to_numpy()
@@ -145,14 +179,15 @@ class CsvDriver(Driver):
             if bad.any():
                 i = int(np.argmax(bad))
                 what = "is empty" if blank[i] else f"'{raw.iloc[i]}' is not a number"
-                raise CalibError(f"{what}; every pose needs finite joint values", self.path,
+                raise CalibError(f"{what}; {need}", self.path,
                                  f"row {row_names[i]}, column {col}")
             return values
 
-        Q = np.stack([numbers(c, False) for c in jcols], axis=1) if len(frame) else np.zeros((0, m.n_joints))
+        Q = np.stack([numbers(c, False, "every pose needs finite joint values") for c in jcols], axis=1)
         check_joint_values(Q, self.ctx, self.path, row_names, jcols)
         length_scale = float((self.map.get("scale") or {}).get("length", 1.0))
-        P = np.stack([np.stack([numbers(c, True) for c in cols], axis=1) for cols in mcols], axis=1) * length_scale
+        P = np.stack([np.stack([numbers(c, True, "give the coordinate in metres, or leave it blank when the marker "
+                                        "was not seen") for c in cols], axis=1) for cols in mcols], axis=1) * length_scale
         partial = np.isnan(P).any(axis=2) & ~np.isnan(P).all(axis=2)
         if partial.any():
             i, k = np.argwhere(partial)[0]
@@ -170,10 +205,12 @@ class CsvDriver(Driver):
         std = None
         spec = self.map.get("std")
         if spec:
-            s = numbers(spec["column"], True) * float(spec.get("scale", 1.0))
+            if spec["column"] not in frame.columns:
+                raise CalibError(f"no column '{spec['column']}' for the marker spread (map field std.column)", self.path)
+            s = numbers(spec["column"], True, "give the spread as a number, or leave it blank") * float(spec.get("scale", 1.0))
             std = np.repeat(s[:, None], len(m.marker_names), axis=1)
         tcol = self.map.get("time", "time")
-        times = numbers(tcol, True) if tcol in frame.columns else np.zeros(len(frame))
+        times = numbers(tcol, True, "give the time in seconds") if tcol in frame.columns else np.zeros(len(frame))
         for i in range(len(frame)):
             yield Reading(poses[i], Q[i], P[i], "ok", float(np.nan_to_num(times[i])),
                           None if std is None else std[i])

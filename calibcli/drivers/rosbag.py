@@ -521,7 +521,7 @@ class RosbagDriver(Driver):
                 P[k], S[k], N[k], dr = robust_mean(data.marker_p[k][lo:hi], min_samples)
                 dropped += dr
             plateaus.append(Plateau(t0, t1, q, P, S, N, dropped))
-        info: dict[str, Any] = {"bag": str(self.path.resolve()), "format": data.fmt, "clock_offset": off_info,
+        info: dict[str, Any] = {"bag": self.path.name, "format": data.fmt, "clock_offset": off_info,
                                 "plateaus": len(plateaus),
                                 "settings": {k: cfg[k] for k in DEFAULTS},
                                 "glitches_dropped": int(sum(p.dropped for p in plateaus))}
@@ -587,7 +587,7 @@ class RosbagDriver(Driver):
     def meta(self) -> dict[str, Any]:
         """The bag, settings, clock offset and plan matching, for the measurement header."""
         self._analyse()
-        return {"source": str(self.path.resolve()), "rosbag": self._info}
+        return {"source": self.path.name, "rosbag": self._info}
 
     def readings(self, plan: list[PlannedPose]) -> Iterator[Reading]:
         """One Reading per plateau in time order (approach poses as approach rows)."""

@@ -58,9 +58,9 @@ figures:
   - marker.m7.z
   free_parameters: 54
   rejected_readings: 0
-  residual_rms: 0.00016668977182863616
-  verification_nominal_mean: 0.003544565021905491
-  verification_calibrated_mean: 0.00015671058376774688
-  verification_calibrated_rms: 0.0001704252249420731
-  verification_calibrated_max: 0.0003786120438646038
-  mean_error_vs_truth: 4.027374556708583e-05
+  residual_rms: 0.00016669026026913151
+  verification_nominal_mean: 0.003519714981428091
+  verification_calibrated_mean: 0.00015671042527586014
+  verification_calibrated_rms: 0.00017042465295011712
+  verification_calibrated_max: 0.0003785256355012004
+  mean_error_vs_truth: 4.027769966444827e-05

@@ -1,7 +1,7 @@
 schema: calib/model
 schema_version: 1
 calib_version: 0.1.0
-created: '2026-12-13T15:42:43+00:00'
+created: '2026-12-13T16:09:07+00:00'
 inputs:
   cell: {path: ../../../example_cell/panda/cell.yaml, sha256: a21b848825b3c9feec02379649febb9f4635bf7135be80e0a696515ef5e63806}
   urdf: {path: ../../../example_cell/panda/panda.urdf, sha256: 8edfb44c650b20042cde0556e9fd19da3467bb6433ea67816d36cc89c1b03bde}

@@ -1,7 +1,7 @@
 schema: calib/truth
 schema_version: 1
 calib_version: 0.1.0
-created: '2026-12-13T15:42:45+00:00'
+created: '2026-12-13T16:09:08+00:00'
 inputs:
   model: {path: model.yaml, sha256: 0ea0390c02a6c3069c6ab1b1c3ab31fd14b0e639acf426553626af4934485503}
 settings: {seed: 12, placement_translation: 0.001, placement_rotation: 0.0015, marker: 0.0005, compliance: 2.0e-05, backlash: 0.0}

@@ -1,7 +1,7 @@
 schema: calib/model
 schema_version: 1
 calib_version: 0.1.0
-created: '2026-12-13T15:42:36+00:00'
+created: '2026-12-13T16:09:04+00:00'
 inputs:
   cell: {path: ../../../example_cell/ur10e/cell.yaml, sha256: 64905bedcb72acabad83dc54a7e8547082179ea9d3f6c89ce14dfe102372a9eb}
   urdf: {path: ../../../example_cell/ur10e/ur10e.urdf, sha256: 1266ea6fda962b4419fc3f6c07581a372fd66993e85386f3c793fd5cb512f826}

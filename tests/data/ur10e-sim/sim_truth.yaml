@@ -1,7 +1,7 @@
 schema: calib/truth
 schema_version: 1
 calib_version: 0.1.0
-created: '2026-12-13T15:42:38+00:00'
+created: '2026-12-13T16:09:05+00:00'
 inputs:
   model: {path: model.yaml, sha256: 422516f55fc9ccb705fa40885a98d9434591a58162cd680f3826c48321026e2e}
 settings: {seed: 11, placement_translation: 0.001, placement_rotation: 0.0015, marker: 0.0005, compliance: 0.0, backlash: 0.0}
