@@ -55,8 +55,13 @@ def root_to_base(ctx: RunContext) -> tuple[str, np.ndarray]:
     return roots[0], T
 
 
-def calibrated_urdf(robot: CalibratedRobot) -> str:
-    """The input URDF with corrected origins on the chain, a tracker root and one link per marker."""
+def calibrated_urdf(robot: CalibratedRobot, tracker_root: bool = True) -> str:
+    """The input URDF with corrected origins on the chain, a tracker link and one link per marker.
+
+    With `tracker_root` the tracker is the root (marker positions come out in the tracker frame);
+    otherwise the robot keeps its own root (gravity along its -z, as simulators and MoveIt expect)
+    and the tracker hangs below it.
+    """
     ctx, model, theta = robot.ctx, robot.model, robot.theta
     parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
     root = ET.fromstring(ctx.urdf.text, parser=parser)
@@ -74,7 +79,10 @@ def calibrated_urdf(robot: CalibratedRobot) -> str:
     T_tracker_root = model.placements[0].origin @ exp6(theta[:6]) @ inverse(T_root_base)
     root.append(ET.Comment(" added by calib export-urdf: the tracker frame and the calibrated marker points "))
     root.append(ET.Element("link", {"name": TRACKER_LINK}))
-    root.append(_fixed_joint(f"{TRACKER_LINK}_joint", TRACKER_LINK, root_link, T_tracker_root))
+    if tracker_root:
+        root.append(_fixed_joint(f"{TRACKER_LINK}_joint", TRACKER_LINK, root_link, T_tracker_root))
+    else:
+        root.append(_fixed_joint(f"{TRACKER_LINK}_joint", root_link, TRACKER_LINK, inverse(T_tracker_root)))
     for j, m in enumerate(model.marker_names):
         T = np.eye(4)
         T[:3, 3] = model.marker_points(theta)[j]
@@ -113,12 +121,12 @@ def corrections(robot: CalibratedRobot) -> dict:
             "joints": rows, "note": note}
 
 
-def run_export(run: Path, out: Path | None = None) -> ExportResult:
+def run_export(run: Path, out: Path | None = None, tracker_root: bool = True) -> ExportResult:
     """Write RUN/calibrated.urdf (or `out`) and RUN/corrections.yaml."""
     ctx = load_context(run)
     robot = load_calibrated(ctx)
     urdf_path = out or run / CALIBRATED_URDF
-    atomic_write_text(urdf_path, calibrated_urdf(robot))
+    atomic_write_text(urdf_path, calibrated_urdf(robot, tracker_root))
     doc = corrections(robot) | {"urdf": {"path": os.path.relpath(urdf_path, run), "sha256": sha256_file(urdf_path),
                                          "source": os.path.relpath(input_path(run / MODEL, ctx.doc, "urdf"), run)}}
     path = write_yaml(run / CORRECTIONS, "calib/corrections", doc, {"model": run / MODEL, "identified": run / IDENTIFIED})

@@ -210,3 +210,17 @@ def test_export_before_identify(tmp_path):
     r = cli("export-urdf", run)
     assert r.exit_code == 1 and "calib identify" in err_text(r)
     assert not (run / "calibrated.urdf").exists()
+
+
+def test_robot_root_keeps_the_robots_root_and_the_same_predictions(tmp_path, ur10e):
+    """--robot-root: the root stays base_link (gravity along its -z), the tracker hangs below it,
+    and marker positions relative to the tracker link are unchanged."""
+    import yourdfpy
+
+    out = tmp_path / "robot-root.urdf"
+    run_export(ur10e, out, tracker_root=False)
+    urdf = yourdfpy.URDF.load(str(out), load_meshes=False, build_collision_scene_graph=False,
+                              load_collision_meshes=False)
+    assert urdf.base_link == "base_link"
+    ctx, Q, pred = calib_predictions(ur10e, n=10)
+    np.testing.assert_allclose(pinocchio_markers(out, ctx, Q), pred, atol=1e-9)

@@ -15,6 +15,9 @@ def command(
     run: Optional[Path] = typer.Argument(None, help="Run folder with identified.yaml. Default: runs/<cell name>/ with --cell."),
     cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Where to write the URDF (default RUN/calibrated.urdf)."),
+    tracker_root: bool = typer.Option(True, "--tracker-root/--robot-root", help="Root the URDF at the tracker "
+                                      "(predictions in the tracker frame), or keep the robot's own root with "
+                                      "the tracker as a child link (for simulators and MoveIt)."),
 ) -> None:
     """Write the calibrated URDF (any URDF consumer loads it) and corrections.yaml."""
     from stages.export_urdf import run_export
@@ -22,7 +25,7 @@ def command(
 
     run = ensure_model(run, cell)
 
-    res = run_export(run, out)
+    res = run_export(run, out, tracker_root)
     rows = []
     for j in res.doc["joints"]:
         d = j["delta"]
