@@ -108,7 +108,12 @@ def identify_comparison(cell: Path, tmp: Path, seeds: int, counts: tuple[int | N
     parameters) and at a small one: verification RMS (against noisy measurements) and the error
     against the simulator's noise-free truth, each averaged over `seeds` seeds. Both designs of a
     seed are verified on the same 30 random poses."""
+    import shutil
+
     out = []
+    template = tmp / "cmp_template"  # model + samples, the same for every design, seed and count
+    calib("model", template, "--cell", cell)
+    calib("sample", template, "--no-plot")
     for count in counts:
         tag = "default count" if count is None else f"{count} poses"
         errors: dict[str, list[float]] = {"greedy": [], "random": []}
@@ -116,8 +121,7 @@ def identify_comparison(cell: Path, tmp: Path, seeds: int, counts: tuple[int | N
         for seed in range(seeds):
             for design in errors:
                 run = tmp / f"cmp_{count or 'default'}_{design}_{seed}"
-                calib("model", run, "--cell", cell)
-                calib("sample", run, "--no-plot")
+                shutil.copytree(template, run)
                 extra = ["--iterations", "1"] if design == "random" else []
                 if count is not None:
                     extra += ["--count", count]
@@ -132,7 +136,7 @@ def identify_comparison(cell: Path, tmp: Path, seeds: int, counts: tuple[int | N
                 calib("select", run, "--set", "verification", "--poses", poses)
                 for args in (["measure", run, "--driver", "sim", "--seed", seed],
                              ["measure", run, "--driver", "sim", "--set", "verification", "--seed", seed],
-                             ["identify", run], ["verify", run]):
+                             ["identify", run], ["verify", run, "--no-plot"]):
                     res = calib(*args, check=False)
                     if res.returncode == NOT_BUILT:
                         return out + [Row("identify", f"verification error, selected vs random ({tag})",

@@ -35,7 +35,7 @@ def pipeline(cell: Path, tmp: Path) -> list[Row]:
     have_design = calib("sample", run, check=False).returncode != 2
     if have_design:
         rows.append(Row("sample", f"{name}: calib sample (s)", f"{_timed(['sample', run], 1):.2f}", "paper: (part of measurements)", None))
-        rows.append(Row("select", f"{name}: calib select (s)", f"{_timed(['select', run]):.2f}", "paper: (part of measurements)", None))
+        rows.append(Row("select", f"{name}: calib select (s)", f"{_timed(['select', run], 1):.2f}", "paper: (part of measurements)", None))
         calib("select", run, "--set", "verification")
         cal_args, ver_args = [], []
     else:
