@@ -71,23 +71,24 @@ def joint_ranges(ctx: RunContext, overrides: dict[str, tuple[float, float]] | No
 def per_joint_counts(ctx: RunContext, per_joint: int | dict[str, int] | None) -> dict[str, int]:
     """Grid points per joint: CLI value, else cell sampling.per_joint (int or mapping), else 5."""
     spec = per_joint if per_joint is not None else ctx.cell.sampling.get("per_joint", DEFAULT_PER_JOINT)
+    # errors name where the value came from: the command line, or the cell's sampling section
+    source, field = (None, "--per-joint") if per_joint is not None else (ctx.cell.path, "field sampling.per_joint")
     names = ctx.model.joint_names
     if isinstance(spec, dict):
         for name in spec:
             if name not in names:
                 raise CalibError(f"joint '{name}' is not calibrated; joints are: {', '.join(names)}",
-                                 ctx.cell.path, "field sampling.per_joint")
+                                 source, field)
         counts = {n: int(spec.get(n, DEFAULT_PER_JOINT)) for n in names}
     else:
         counts = {n: int(spec) for n in names}
     for n, c in counts.items():
         if c < 1:
-            raise CalibError(f"joint '{n}': need at least 1 grid point, got {c}", ctx.cell.path,
-                             "field sampling.per_joint")
+            raise CalibError(f"joint '{n}': need at least 1 grid point, got {c}", source, field)
     total = int(np.prod([float(c) for c in counts.values()]))
     if total > 5_000_000:
-        raise CalibError(f"the grid would have {total:,} configurations; lower sampling.per_joint or use --random",
-                         ctx.cell.path, "field sampling.per_joint")
+        raise CalibError(f"the grid would have {total:,} configurations; lower the count per joint or use --random",
+                         source, field)
     return counts
 
 
