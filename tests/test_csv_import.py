@@ -265,3 +265,43 @@ def test_identify_after_import_with_dropped_rows(tmp_path, source):
     need = int(np.ceil(n_free / (3 * len(ctx.model.marker_names)))) + 1
     assert f"at least {need} poses" in msg
     assert not (run / "identified.yaml").exists()
+
+
+def test_header_only_file_says_it_holds_no_rows(tmp_path, target, source):
+    path = tmp_path / "header.csv"
+    path.write_text(",".join(frame_of(source).columns) + "\n")
+    assert "holds no measurement rows" in import_fails(target, path)
+
+
+@pytest.mark.parametrize("text, field", [
+    ("- not\n- a mapping\n", "a column map is a mapping"),
+    ("markers: {m1: [a, b]}\n", "field markers.m1"),
+    ("std: {scale: 0.001}\n", "field std"),
+    ("scale: {length: mm}\n", "field scale.length"),
+    ("colums: {}\n", "field colums"),
+    ("joints: [\n", "not valid YAML"),
+])
+def test_malformed_column_map(tmp_path, target, source, text, field):
+    mp = tmp_path / "map.yaml"
+    mp.write_text(text)
+    msg = import_fails(target, write(frame_of(source), tmp_path / "ok.csv"), "--map", mp)
+    assert "map.yaml" in msg and field in msg, msg
+
+
+def test_partly_blank_marker_in_a_measurement_file_is_refused(tmp_path, source):
+    """A calib measurement file edited by hand: x present, y and z blank -> one line naming the pose."""
+    run = make_model(tmp_path / "run")
+    assert cli("measure", run, "--driver", "csv", "--file", write(frame_of(source), tmp_path / "ok.csv")).exit_code == 0
+    path = run / "measurements" / "calibration.csv"
+    lines = path.read_text().splitlines()
+    head = next(i for i, line in enumerate(lines) if not line.startswith("#"))
+    cols = lines[head].split(",")
+    row = lines[head + 3].split(",")
+    row[cols.index("m1_y")] = row[cols.index("m1_z")] = ""
+    lines[head + 3] = ",".join(row)
+    path.write_text("\n".join(lines) + "\n")
+    r = cli("identify", run)
+    assert r.exit_code == 1
+    msg = err_text(r).strip()
+    assert len(msg.splitlines()) == 1 and "calibration.csv" in msg and "column m1_y" in msg, msg
+    assert not (run / "identified.yaml").exists()

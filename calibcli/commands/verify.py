@@ -29,7 +29,8 @@ def command(
     rows = [[k, f"{1e3 * d['nominal'][k]:.4f}", f"{1e3 * d['calibrated'][k]:.4f}"] for k in ("mean", "rms", "median", "max")]
     print_table(f"{res.path}: {d['poses']} poses, {d['readings']} marker readings (errors in mm)",
                 ["error", "nominal", "calibrated"], rows)
-    typer.echo(f"improvement: {d['improvement_percent']:.1f} % (mean error, as in the source paper's Table I)")
+    typer.echo(f"improvement: {d['improvement_percent']:.1f} % (1 - calibrated / nominal mean error, "
+               "the rate of Table I in Pascal et al.'s ROS calibration paper)")
     if res.plot:
         typer.echo(f"plot: {res.plot}")
     from stages.report import run_report  # the run's report page, now with the verification
