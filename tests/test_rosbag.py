@@ -336,3 +336,35 @@ def test_find_plateaus_band_and_duration() -> None:
     Q = np.stack([q, 0 * q], axis=1) + 1e-6 * np.sin(t)[:, None]
     spans = find_plateaus(t, Q, 1e-4, 1.0)
     assert [(round(t[i], 1), round(t[j - 1], 1)) for i, j in spans] == [(0.0, 3.0), (5.0, 9.9)]
+
+
+def _plateaus_by_brute_force(t, Q, tol, min_duration):
+    """The definition, sample by sample: from each start, extend while every joint stays in the band."""
+    out, i, n = [], 0, len(t)
+    while i < n:
+        j = i + 1
+        while j < n and (Q[i:j + 1].max(axis=0) - Q[i:j + 1].min(axis=0) <= tol).all():
+            j += 1
+        if t[j - 1] - t[i] >= min_duration:
+            out.append((i, j))
+            i = j
+        else:
+            i += 1
+    return out
+
+
+def test_vectorised_plateau_finder_matches_the_definition():
+    from calibcli.drivers.rosbag import find_plateaus
+
+    rng = np.random.default_rng(3)
+    found = 0
+    for _ in range(12):
+        n = int(rng.integers(40, 600))
+        t = np.cumsum(rng.uniform(0.005, 0.03, n))
+        steps = np.where(rng.random((n, 3)) < 0.6, 0.0, rng.normal(0, 1e-3, (n, 3)))
+        Q = np.cumsum(steps, axis=0) + rng.normal(0, 2e-5, (n, 3))
+        tol, md = float(rng.choice([1e-4, 5e-4, 2e-3])), float(rng.choice([0.1, 0.3, 0.8]))
+        got = find_plateaus(t, Q, tol, md)
+        assert got == _plateaus_by_brute_force(t, Q, tol, md)
+        found += len(got)
+    assert found > 12  # the cases do hold plateaus
