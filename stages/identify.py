@@ -114,6 +114,7 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
 
     rejected = np.zeros_like(observed)
     total_iterations = 0
+    per_round: list[dict] = []  # each solve of the outlier-rejection loop
     rounds = 0
     x = theta[free].copy()
     for rounds in range(1, opts.max_rounds + 1):  # noqa: B007 - `rounds` is reported
@@ -121,6 +122,8 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
         res = solver.solve(residuals(active), x)
         x = res.x
         total_iterations += res.iterations
+        per_round.append({"iterations": res.iterations, "stopping": res.reason,
+                          "readings": int(active.sum()), "cost": float(res.cost)})
         theta[free] = x
         err = np.linalg.norm(P - model.markers(theta, Q, tau, direction), axis=2)
         if opts.reject_sigma <= 0 or rounds == opts.max_rounds:  # every rejection is followed by a solve
@@ -188,7 +191,7 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
         "model": opts.model,
         "solver": {"name": solver.name, "iterations": total_iterations, "stopping": res.reason,
                    "tolerance": opts.tol, "iteration_cap": solver.max_iterations, "rounds": rounds,
-                   "final_cost": float(res.cost)},
+                   "final_cost": float(res.cost), "per_round": per_round},
         "groups": {"fix": list(opts.fix), "free": list(opts.free)},
         "data": {"set": "calibration", "poses": len(data.poses), "readings": int(observed.sum()),
                  "used": int(active.sum()), "rejected": int(rejected.sum()),
