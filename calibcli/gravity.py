@@ -2,9 +2,29 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from .pinocchio_q import configuration_map
+
+
+@lru_cache(maxsize=8)
+def _loaded_model(urdf_text: str, base_link: str, tool_link: str, gravity_base: tuple[float, ...],
+                  tool_mass: float, tool_com: tuple[float, ...]):
+    """The Pinocchio model with gravity set and the tool's mass added (built once per setting)."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromXML(urdf_text)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    R_root_base = data.oMf[model.getFrameId(base_link)].rotation
+    model.gravity.linear = R_root_base @ np.asarray(gravity_base, float)
+    if tool_mass > 0:
+        frame = model.frames[model.getFrameId(tool_link)]
+        payload = pin.Inertia(tool_mass, np.asarray(tool_com, float), np.zeros((3, 3)))
+        model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + frame.placement.act(payload)
+    return model
 
 
 def gravity_torques(urdf_text: str, base_link: str, tool_link: str, joint_names: list[str], Q: np.ndarray,
@@ -17,17 +37,9 @@ def gravity_torques(urdf_text: str, base_link: str, tool_link: str, joint_names:
     """
     import pinocchio as pin
 
-    model = pin.buildModelFromXML(urdf_text)
-    data = model.createData()
-    q0 = pin.neutral(model)
-    pin.framesForwardKinematics(model, data, q0)
-    R_root_base = data.oMf[model.getFrameId(base_link)].rotation
-    model.gravity.linear = R_root_base @ np.asarray(gravity_base, float)
-    if tool_mass > 0:
-        frame = model.frames[model.getFrameId(tool_link)]
-        com = np.zeros(3) if tool_com is None else np.asarray(tool_com, float)
-        payload = pin.Inertia(tool_mass, com, np.zeros((3, 3)))
-        model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + frame.placement.act(payload)
+    com = (0.0, 0.0, 0.0) if tool_com is None else tuple(float(v) for v in tool_com)
+    model = _loaded_model(urdf_text, base_link, tool_link, tuple(float(v) for v in gravity_base),
+                          float(tool_mass), com)
     data = model.createData()
     ids = [model.getJointId(n) for n in joint_names]
     full = configuration_map(model, joint_names)
