@@ -80,11 +80,30 @@ def selection(run: Path) -> list[Row]:
     saved = 1 - res.travel_after / res.travel_before
     return [
         Row("select", "ur10e greedy, 150 it, 90 poses (s)", f"{wall:.2f}", "< 10", wall < 10),
-        Row("select", "O1 selected / O1 random draw", f"{math.exp(gain):.1f}x", ">= 10x", gain >= math.log(10)),
+        Row("select", "O1 selected / O1 random draw (5^6 grid samples)", f"{math.exp(gain):.1f}x", ">= 10x",
+            gain >= math.log(10)),
         Row("select", "log det(J^T J) selected - random", f"{2 * gain:.2f}", f">= log 10 = {math.log(10):.2f}",
             2 * gain >= math.log(10)),
         Row("select", "travel saved by ordering", f"{100 * saved:.0f} %", ">= 30 %", saved >= 0.30),
     ]
+
+
+def random_candidates(cell: Path, tmp: Path, count: int = 30_000) -> list[Row]:
+    """The same selection from `calib sample --random 30000`: a richer candidate set than the grid
+    (whose 5 values per joint bound the O1 gain at about 8.6x, by a convex-relaxation argument)."""
+    from stages.sample import run_sample
+    from stages.select import run_select
+
+    run = tmp / "ur10e-random-candidates"
+    _model(cell, run)
+    run_sample(run, random=count, seed=0, plot=False)
+    t0 = time.perf_counter()
+    res = run_select(run, count=90, method_name="greedy", iterations=150, seed=0)
+    wall = time.perf_counter() - t0
+    gain = res.value - res.random_value
+    return [Row("select", f"O1 selected / O1 random draw ({count} random samples)", f"{math.exp(gain):.1f}x",
+                ">= 10x", gain >= math.log(10)),
+            Row("select", f"ur10e greedy from {count} random samples (s)", f"{wall:.2f}", "< 10", wall < 10)]
 
 
 def _truth_error(run: Path) -> float:
@@ -164,6 +183,7 @@ def rows(seeds: int = 3) -> list[Row]:
         if ur_run is None:
             return out
         out += selection(ur_run)
+        out += random_candidates(_cell("ur10e", tmp), tmp)
         out += identify_comparison(_cell("ur10e", tmp), tmp, seeds)
         return out
 
