@@ -106,6 +106,42 @@ def random_candidates(cell: Path, tmp: Path, count: int = 30_000) -> list[Row]:
             Row("select", f"ur10e greedy from {count} random samples (s)", f"{wall:.2f}", "< 10", wall < 10)]
 
 
+def expected_error(run: Path, counts: tuple[int, ...] = (90, 30), draws: int = 21) -> list[Row]:
+    """Noise-free comparison: the expected squared prediction error over the candidate poses,
+    sigma^2 tr((J_S^T J_S)^-1 M) with M the mean information of one candidate pose (first order,
+    exact for this simulator up to nonlinearity), for the selected set vs random sets of the size."""
+    from calibcli.artifacts import read_csv
+    from calibcli.run import load_context
+    from stages.model import placeholder_markers
+    from stages.select import run_select
+
+    ctx = load_context(run)
+    _, samples = read_csv(run / "samples.csv", "calib/samples", "calib sample")
+    cols = [f"q_{j}" for j in ctx.model.joint_names]
+    theta = ctx.model.zero_theta(placeholder_markers(ctx.cell))
+    ident = list(ctx.identifiable)
+
+    def information(Q: np.ndarray) -> np.ndarray:  # per-pose J^T J, (N, P, P)
+        J = ctx.model.jacobian(theta, Q)[..., ident].reshape(len(Q), -1, len(ident))
+        return np.einsum("nrp,nrq->npq", J, J)
+
+    info = information(samples[cols].to_numpy(float))
+    M = info.mean(axis=0)
+    rng = np.random.default_rng(5)
+    out = []
+    for count in counts:
+        sel = run_select(run, count=count, method_name="greedy", iterations=150, seed=0)
+        _, frame = read_csv(sel.path, "calib/selection", "calib select")
+        frame = frame[frame["kind"] == "measure"] if "kind" in frame.columns else frame
+        t_sel = float(np.trace(np.linalg.solve(information(frame[cols].to_numpy(float)).sum(axis=0), M)))
+        t_rnd = float(np.median([np.trace(np.linalg.solve(info[rng.choice(len(info), count, replace=False)].sum(axis=0), M))
+                                 for _ in range(draws)]))
+        ratio = float(np.sqrt(t_sel / t_rnd))
+        out.append(Row("identify", f"expected verification error, selected / random ({count} poses, first order)",
+                       f"{ratio:.3f}", "< 1 (selected better)", ratio < 1))
+    return out
+
+
 def _truth_error(run: Path) -> float:
     """Mean distance between calibrated and true (noise-free) markers at the verification poses."""
     from bench_core import (
@@ -183,6 +219,7 @@ def rows(seeds: int = 3) -> list[Row]:
         if ur_run is None:
             return out
         out += selection(ur_run)
+        out += expected_error(ur_run)
         out += random_candidates(_cell("ur10e", tmp), tmp)
         out += identify_comparison(_cell("ur10e", tmp), tmp, seeds)
         return out
