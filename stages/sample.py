@@ -332,10 +332,8 @@ def plot_samples(path: Path, ctx: RunContext, scene: CollisionScene, Q: np.ndarr
         a.set_xlabel("x [m]")
         a.set_ylabel("y [m]")
         a.set_zlabel("z [m]")
-        try:
-            a.set_box_aspect((1, 1, 1))
-        except AttributeError:
-            pass
+        lims = np.array([a.get_xlim3d(), a.get_ylim3d(), a.get_zlim3d()])
+        a.set_box_aspect(lims[:, 1] - lims[:, 0])  # equal scale on every axis: the cell undistorted
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.png")
