@@ -178,13 +178,17 @@ def read_yaml(path: str | Path, schema: str, rerun: str, check_inputs: bool = Tr
     return doc
 
 
+def csv_header_text(header: dict[str, Any]) -> str:
+    """A header as the '# ' comment lines that start a CSV artifact (the inverse of split_csv_header)."""
+    return "".join(f"# {line}\n" for line in dump_yaml(header, width=10_000).splitlines())
+
+
 def write_csv(path: str | Path, schema: str, frame, inputs: dict[str, Path],
               meta: dict[str, Any] | None = None) -> Path:
     """Write a CSV artifact whose first lines are '# ' + YAML header (and meta)."""
     path = Path(path)
     header = make_header(schema, path, inputs) | _plain(meta or {})
-    lines = dump_yaml(header, width=10_000).splitlines()
-    text = "".join(f"# {line}\n" for line in lines) + frame.to_csv(index=False, float_format="%.10g", lineterminator="\n")
+    text = csv_header_text(header) + frame.to_csv(index=False, float_format="%.10g", lineterminator="\n")
     atomic_write_text(path, text)
     return path
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .artifacts import atomic_write_text, dump_yaml, make_header, split_csv_header
+from .artifacts import atomic_write_text, csv_header_text, make_header, split_csv_header
 from .errors import CalibError
 
 STATUSES = ("ok", "unreachable", "timeout", "tracker_lost", "too_noisy", "approach")
@@ -79,7 +79,7 @@ class MeasurementLog:
         """Create the file (header + column names, atomically) or resume an existing one."""
         log = cls(Path(path), list(joints), list(markers))
         if restart or not log.path.exists():
-            text = "".join(f"# {line}\n" for line in _yaml_lines(header)) + ",".join(columns(joints, markers)) + "\n"
+            text = csv_header_text(header) + ",".join(columns(joints, markers)) + "\n"
             atomic_write_text(log.path, text)
             return log
         log._resume(header)
@@ -125,10 +125,6 @@ class MeasurementLog:
         self.done[r.pose] = r.status
         self.last_q = np.asarray(r.q, float)
         self.last_dir = d
-
-
-def _yaml_lines(header: dict) -> list[str]:
-    return dump_yaml(header, width=10_000).splitlines()
 
 
 def measurement_header(path: Path, driver: str, set_name: str, inputs: dict[str, Path], meta: dict) -> dict:

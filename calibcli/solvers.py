@@ -96,13 +96,17 @@ class HalvingSolver(Solver):
     def __init__(self, max_iterations=None, tol=DEFAULT_TOL):
         super().__init__(max_iterations, tol)
         self.fraction = 1.0
+        self._full: np.ndarray | None = None  # the full step from the current point
 
     @abstractmethod
     def direction(self, J: np.ndarray, r: np.ndarray) -> np.ndarray:
         """The full step."""
 
     def step(self, J, r):
-        return self.fraction * self.direction(J, r)
+        # a halving retries from the same point (same J, r): reuse its full step, do not re-solve
+        if self.fraction == 1.0 or self._full is None:
+            self._full = self.direction(J, r)
+        return self.fraction * self._full
 
     def rejected(self):
         self.fraction /= 2.0
