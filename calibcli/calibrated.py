@@ -32,12 +32,10 @@ class CalibratedRobot:
 
     def markers(self, Q: np.ndarray, direction: np.ndarray | None = None) -> np.ndarray:
         """Predicted marker positions in the tracker frame, (N, M, 3)."""
-        d = direction if self.backlash else None
-        if d is not None:
-            d = np.nan_to_num(d)
-        return self.model.markers(self.theta, Q, self.torques(Q), d)
+        return self.model.points_at(self.theta, self.tool_frames(Q, direction))
 
     def tool_frames(self, Q: np.ndarray, direction: np.ndarray | None = None) -> np.ndarray:
+        """Predicted tool_link poses in the tracker frame, (N, 4, 4)."""
         d = np.nan_to_num(direction) if (self.backlash and direction is not None) else None
         return self.model.tool_frames(self.theta, Q, self.torques(Q), d)
 

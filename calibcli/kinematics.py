@@ -127,17 +127,19 @@ class KinematicModel:
     def markers(self, theta: np.ndarray, Q: np.ndarray, tau: np.ndarray | None = None,
                 direction: np.ndarray | None = None) -> np.ndarray:
         """Marker positions in the tracker frame [m], (N, M, 3)."""
-        T = self.tool_frames(theta, Q, tau, direction)
-        m = self.marker_points(theta)
-        return np.einsum("nij,mj->nmi", T[:, :3, :3], m) + T[:, None, :3, 3]
+        return self.points_at(theta, self.tool_frames(theta, Q, tau, direction))
+
+    def points_at(self, theta: np.ndarray, tool_frames: np.ndarray) -> np.ndarray:
+        """The marker points of theta carried by tool_link frames (N, 4, 4) -> (N, M, 3)."""
+        T = tool_frames
+        return np.einsum("nij,mj->nmi", T[:, :3, :3], self.marker_points(theta)) + T[:, None, :3, 3]
 
     def jacobian(self, theta: np.ndarray, Q: np.ndarray, tau: np.ndarray | None = None,
                  direction: np.ndarray | None = None) -> np.ndarray:
         """d markers / d theta, (N, M, 3, P): analytic, exact at any theta (uses exp's right Jacobian)."""
         Qeff = self.effective_joints(theta, Q, tau, direction)
         frames, T = self._propagate(theta, Qeff)
-        m = self.marker_points(theta)
-        p = np.einsum("nij,mj->nmi", T[:, :3, :3], m) + T[:, None, :3, 3]
+        p = self.points_at(theta, T)
         n, nm = p.shape[:2]
         J = np.zeros((n, nm, 3, self.n_params))
         dq = np.zeros((n, nm, 3, self.n_joints))

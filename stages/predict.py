@@ -62,8 +62,8 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
     for i, q in enumerate(Q):  # rows in visiting order give the approach side of every joint
         D[i] = approach_directions(prev, prev_d, q)
         prev, prev_d = q, D[i]
-    P = robot.markers(Q, D)
-    T = robot.tool_frames(Q, D)
+    T = robot.tool_frames(Q, D)  # once: the markers ride on these frames
+    P = robot.model.points_at(robot.theta, T)
     out_frame = pd.DataFrame({"pose": frame["pose"].astype(str) if "pose" in frame.columns else
                               [f"p{i + 1:04d}" for i in range(len(Q))]})
     for j, m in enumerate(ctx.model.marker_names):

@@ -157,7 +157,7 @@ def run_sample(run: Path, per_joint: int | dict[str, int] | None = None, random:
     dropped = dict.fromkeys(DROP_ORDER, 0)
     if ws.restricts_region or ws.facing_angle is not None:
         T = np.concatenate([model.tool_frames(theta, Q[i:i + 20000]) for i in range(0, len(Q), 20000)])
-        P = np.einsum("nij,mj->nmi", T[:, :3, :3], markers) + T[:, None, :3, 3]
+        P = model.points_at(theta, T)
         inside = region_mask(ws, T[:, :3, 3], P)
         dropped["workspace"] = int((~inside).sum())
         keep &= inside
