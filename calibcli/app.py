@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import os
 
 import typer
@@ -24,14 +23,6 @@ app = typer.Typer(
     rich_markup_mode=None,  # help texts hold units like [m]: print them, do not read them as markup
 )
 
-# (name, module under calibcli.commands); modules import their heavy dependencies lazily.
-COMMANDS = [
-    ("model", "model"), ("sample", "sample"), ("select", "select"), ("measure", "measure"),
-    ("identify", "identify"), ("verify", "verify"), ("export-urdf", "export_urdf"),
-    ("predict", "predict"), ("report", "report"),
-]
-
-
 def _version(value: bool) -> None:
     if value:
         typer.echo(f"calib {__version__}")
@@ -44,9 +35,29 @@ def _main(version: bool = typer.Option(False, "--version", callback=_version, is
     """calib: find a robot's real geometry from tracker measurements and export a corrected URDF."""
 
 
-for _name, _module in COMMANDS:
-    _mod = importlib.import_module(f"calibcli.commands.{_module}")
-    app.command(_name)(_mod.command)
+# One subcommand per stage, in pipeline order; the command modules import their heavy dependencies
+# inside the command functions, so these imports keep `calib --help` fast.
+from .commands import (  # noqa: E402 - after the BLAS settings above
+    export_urdf,
+    identify,
+    measure,
+    model,
+    predict,
+    report,
+    sample,
+    select,
+    verify,
+)
+
+app.command("model")(model.command)
+app.command("sample")(sample.command)
+app.command("select")(select.command)
+app.command("measure")(measure.command)
+app.command("identify")(identify.command)
+app.command("verify")(verify.command)
+app.command("export-urdf")(export_urdf.command)
+app.command("predict")(predict.command)
+app.command("report")(report.command)
 
 
 def main() -> None:

@@ -14,7 +14,10 @@ from .errors import CalibError
 from .kinematics import KinematicModel, build_model
 from .urdf import Urdf, parse_urdf
 
+# Every file of a run folder, named here only (stages, the report, the Makefile's documentation
+# and docs/artifacts.md take them from this module).
 MODEL = "model.yaml"
+ROBOT_URDF = "robot.urdf"  # the URDF `calib model` writes for a cell given as a DH table
 SAMPLES = "samples.csv"
 SELECTION = "selection.csv"
 MEASUREMENTS = "measurements"
@@ -22,15 +25,63 @@ IDENTIFIED = "identified.yaml"
 VERIFICATION = "verification.yaml"
 CALIBRATED_URDF = "calibrated.urdf"
 CORRECTIONS = "corrections.yaml"
+PREDICTIONS = "predictions.csv"
 REPORT = "report"
+REPORT_INDEX = "index.html"  # in REPORT/
 TRUTH = "sim_truth.yaml"  # written by the simulated driver; identify never reads it
 SETS = ("calibration", "verification")
+SELECTIONS = {"calibration": SELECTION, "verification": "selection-verification.csv"}
+# figures in REPORT/ (PNG files next to the page)
+SAMPLES_FIGURE = "samples.png"  # calib sample
+VERIFICATION_FIGURE = "verification.png"  # calib verify and the report
+MARKER_ERRORS_FIGURE = "errors-per-marker.png"
+HISTOGRAM_FIGURE = "error-histogram.png"
+RESIDUALS_FIGURE = "residuals.png"
+FIGURES = {  # file -> what it shows
+    SAMPLES_FIGURE: "the sampled configurations",
+    VERIFICATION_FIGURE: "error per verification pose",
+    MARKER_ERRORS_FIGURE: "error per marker and pose",
+    HISTOGRAM_FIGURE: "histogram of the verification errors",
+    RESIDUALS_FIGURE: "calibration residuals per marker",
+}
+
+
+def _check_set(set_name: str) -> None:
+    if set_name not in SETS:
+        raise CalibError(f"unknown measurement set '{set_name}'; use one of {', '.join(SETS)}", None, "--set")
+
+
+def selection_path(run: Path, set_name: str) -> Path:
+    """RUN/selection.csv (calibration) or RUN/selection-verification.csv."""
+    _check_set(set_name)
+    return run / SELECTIONS[set_name]
 
 
 def measurement_path(run: Path, set_name: str) -> Path:
-    if set_name not in SETS:
-        raise CalibError(f"unknown measurement set '{set_name}'; use one of {', '.join(SETS)}")
+    """RUN/measurements/<set>.csv."""
+    _check_set(set_name)
     return run / MEASUREMENTS / f"{set_name}.csv"
+
+
+def report_path(run: Path, name: str = REPORT_INDEX) -> Path:
+    """RUN/report/<name>: the report page, or one of FIGURES."""
+    if name != REPORT_INDEX and name not in FIGURES:
+        raise ValueError(f"{name} is not a report file; add it to calibcli.run.FIGURES")
+    return run / REPORT / name
+
+
+# The artifacts of a run (path relative to RUN, schema, the stage that writes it), in pipeline order.
+ARTIFACTS: tuple[tuple[str, str, str], ...] = (
+    (MODEL, "calib/model", "model"),
+    (SAMPLES, "calib/samples", "sample"),
+    *((SELECTIONS[s], "calib/selection", "select") for s in SETS),
+    *((f"{MEASUREMENTS}/{s}.csv", "calib/measurements", "measure") for s in SETS),
+    (IDENTIFIED, "calib/identified", "identify"),
+    (VERIFICATION, "calib/verification", "verify"),
+    (CORRECTIONS, "calib/corrections", "export-urdf"),
+    (PREDICTIONS, "calib/predictions", "predict"),
+    (TRUTH, "calib/truth", "measure"),
+)
 
 
 def default_run(cell_path: Path | None, run: Path | None) -> Path:

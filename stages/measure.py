@@ -17,7 +17,7 @@ from calibcli.drivers import PlannedPose, load_driver
 from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementLog, measurement_header
 from calibcli.progress import task
-from calibcli.run import MODEL, SELECTION, RunContext, load_context, measurement_path
+from calibcli.run import MODEL, RunContext, load_context, measurement_path, selection_path
 
 log = logging.getLogger(__name__)
 
@@ -32,10 +32,6 @@ class MeasureResult:
     skipped: int
     seconds: float
     driver: str
-
-
-def selection_path(run: Path, set_name: str) -> Path:
-    return run / (SELECTION if set_name == "calibration" else "selection-verification.csv")
 
 
 def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> tuple[list[PlannedPose], dict]:

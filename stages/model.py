@@ -15,7 +15,7 @@ from calibcli.errors import CalibError
 from calibcli.identifiability import DEFAULT_TOL, Identifiability, analyse, random_configurations
 from calibcli.kinematics import KinematicModel
 from calibcli.pinocchio_q import configuration_map
-from calibcli.run import MODEL, cell_model
+from calibcli.run import MODEL, ROBOT_URDF, cell_model
 from calibcli.urdf import Urdf, parse_urdf
 
 log = logging.getLogger(__name__)
@@ -68,7 +68,7 @@ def run_model(run: Path, cell_path: Path, seed: int = 0, configurations: int = 6
     if cell.urdf_path is not None:
         urdf_file = cell.urdf_path
     else:
-        urdf_file = run / "robot.urdf"
+        urdf_file = run / ROBOT_URDF
     urdf = parse_urdf(cell.urdf_text, str(urdf_file))
     model = cell_model(cell, urdf)
     if model.n_joints == 0:

@@ -12,7 +12,7 @@ from calibcli.calibrated import load_calibrated
 from calibcli.drivers.csvfile import check_joint_values
 from calibcli.errors import CalibError
 from calibcli.measurements import approach_directions
-from calibcli.run import IDENTIFIED, MODEL, load_context
+from calibcli.run import IDENTIFIED, MODEL, PREDICTIONS, load_context
 
 
 @dataclass(frozen=True)
@@ -74,7 +74,7 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
     quats = np.array([_quaternion(t[:3, :3]) for t in T]) if len(T) else np.zeros((0, 4))
     for c, name in enumerate(("qw", "qx", "qy", "qz")):
         out_frame[f"tool_{name}"] = quats[:, c]
-    path = out or run / "predictions.csv"
+    path = out or run / PREDICTIONS
     write_csv(path, "calib/predictions", out_frame,
               {"model": run / MODEL, "identified": run / IDENTIFIED, "joints": joints_file},
               {"frame": "tracker", "tool_link": ctx.cell.tool_link})

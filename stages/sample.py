@@ -27,7 +27,7 @@ from calibcli.collision import (
     worst_pair,
 )
 from calibcli.errors import CalibError
-from calibcli.run import MODEL, REPORT, SAMPLES, RunContext, load_context
+from calibcli.run import MODEL, SAMPLES, SAMPLES_FIGURE, RunContext, load_context, report_path
 from calibcli.workspace import facing_mask, parse_workspace, region_mask
 
 log = logging.getLogger(__name__)
@@ -225,7 +225,7 @@ def run_sample(run: Path, per_joint: int | dict[str, int] | None = None, random:
     path = write_csv(run / SAMPLES, "calib/samples", frame, inputs=inputs, meta=meta)
     figure = None
     if plot:
-        figure = plot_samples(run / REPORT / "samples.png", ctx, scene, Q, keep)
+        figure = plot_samples(report_path(run, SAMPLES_FIGURE), ctx, scene, Q, keep)
     total = time.perf_counter() - t0
     return SampleResult(path, int(len(Q)), int(keep.sum()), dropped, meta["collision"]["excluded"], counts,
                         total, timing, scene.warnings, figure)

@@ -23,7 +23,7 @@ from calibcli import progress
 from calibcli.artifacts import read_csv, write_csv
 from calibcli.errors import CalibError
 from calibcli.observability import O1, criterion, jacobian_blocks, make_design
-from calibcli.run import MODEL, SAMPLES, SELECTION, RunContext, load_context
+from calibcli.run import MODEL, SAMPLES, SELECTION, RunContext, load_context, selection_path
 from calibcli.search import method, random_baseline
 from calibcli.travel import METRICS, approach_poses, order_poses, travel
 
@@ -31,7 +31,6 @@ log = logging.getLogger(__name__)
 
 DEFAULT_ITERATIONS = 150
 DEFAULT_CANDIDATES = 20000
-VERIFICATION = "selection-verification.csv"
 
 
 @dataclass
@@ -50,14 +49,6 @@ class SelectResult:
     iterations: int
     candidates: int
     seconds: float
-
-
-def selection_path(run: Path, set_name: str) -> Path:
-    if set_name == "calibration":
-        return run / SELECTION
-    if set_name == "verification":
-        return run / VERIFICATION
-    raise CalibError(f"unknown set '{set_name}'; use calibration or verification", None, "--set")
 
 
 def load_samples(run: Path, ctx: RunContext) -> tuple[dict, list[str], np.ndarray]:

@@ -17,11 +17,12 @@ from calibcli.registration import register
 from calibcli.run import (
     IDENTIFIED,
     MODEL,
-    REPORT,
     VERIFICATION,
+    VERIFICATION_FIGURE,
     RunContext,
     load_context,
     measurement_path,
+    report_path,
 )
 from calibcli.se3 import inverse
 
@@ -88,7 +89,7 @@ def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> Verify
     doc = evaluate(ctx, cal, data, reregister)
     e_nom = np.array([[np.nan if v is None else v for v in p["nominal"]] for p in doc["per_pose"]])
     e_cal = np.array([[np.nan if v is None else v for v in p["calibrated"]] for p in doc["per_pose"]])
-    png = plot_errors(run / REPORT / "verification.png", data.poses, e_nom, e_cal) if plot else None
+    png = plot_errors(report_path(run, VERIFICATION_FIGURE), data.poses, e_nom, e_cal) if plot else None
     if png is not None:
         doc["plot"] = str(png.relative_to(run))
     doc["timing"] = {"seconds": round(time.perf_counter() - t0, 4)}

@@ -11,7 +11,7 @@ from conftest import SMALL_ARM_URDF, example_cell, write_cell
 from test_cell import BAD
 from typer.testing import CliRunner
 
-from calibcli.app import COMMANDS, app
+from calibcli.app import app
 from calibcli.artifacts import input_sha256, sha256_file
 from calibcli.cell import load_cell
 from calibcli.errors import CalibError
@@ -198,7 +198,8 @@ def test_load_context_without_model(tmp_path):
 
 def test_help_and_version(runner):
     result = ok(runner.invoke(app, ["--help"]))
-    for name, _ in COMMANDS:
+    for name in ("model", "sample", "select", "measure", "identify", "verify", "export-urdf", "predict",
+                 "report"):
         assert name in result.stdout
     assert ok(runner.invoke(app, ["model", "--help"])).stdout.count("--cell") >= 1
     assert ok(runner.invoke(app, ["--version"])).stdout.startswith("calib ")

@@ -8,12 +8,13 @@ from typing import Optional
 import typer
 
 from ..console import print_table, stage_command
+from .args import cell_option, run_argument
 
 
 @stage_command
 def command(
-    run: Optional[Path] = typer.Argument(None, help="Run folder with identified.yaml. Default: runs/<cell name>/ with --cell."),
-    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
+    run: Optional[Path] = run_argument("Run folder with identified.yaml."),
+    cell: Optional[Path] = cell_option(),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Where to write the URDF (default RUN/calibrated.urdf)."),
     tracker_root: bool = typer.Option(True, "--tracker-root/--robot-root", help="Root the URDF at the tracker "
                                       "(predictions in the tracker frame), or keep the robot's own root with "

@@ -8,6 +8,7 @@ from typing import Optional
 import typer
 
 from ..console import print_table, stage_command
+from .args import cell_option, run_argument
 
 
 def _groups(text: Optional[str]) -> tuple[str, ...]:
@@ -16,8 +17,8 @@ def _groups(text: Optional[str]) -> tuple[str, ...]:
 
 @stage_command
 def command(
-    run: Optional[Path] = typer.Argument(None, help="Run folder with model.yaml and measurements/calibration.csv. Default: runs/<cell name>/ with --cell."),
-    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
+    run: Optional[Path] = run_argument("Run folder with model.yaml and measurements/calibration.csv."),
+    cell: Optional[Path] = cell_option(),
     solver: str = typer.Option("gauss-newton", help="gauss-newton, levenberg-marquardt, gradient-descent or svd."),
     model: str = typer.Option("geometric", help="geometric[+compliance][+backlash]."),
     fix: Optional[str] = typer.Option(None, help="Groups to hold at nominal, comma separated "

@@ -8,6 +8,7 @@ from typing import Optional
 import typer
 
 from ..console import print_table, stage_command
+from .args import cell_option, run_argument
 
 SIM = "Simulated robot (--driver sim)"
 FILES = "Files (--driver csv / rosbag)"
@@ -16,8 +17,8 @@ LIVE = "Live robot (--driver exec)"
 
 @stage_command
 def command(
-    run: Optional[Path] = typer.Argument(None, help="Run folder (made by `calib model`). Default: runs/<cell name>/ with --cell."),
-    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
+    run: Optional[Path] = run_argument("Run folder (made by `calib model`)."),
+    cell: Optional[Path] = cell_option(),
     driver: str = typer.Option("sim", "--driver", "-d", help="sim, csv, rosbag, exec, or a plugin's name."),
     set_name: str = typer.Option("calibration", "--set", help="calibration or verification."),
     poses: Optional[int] = typer.Option(None, help="Random poses inside the joint ranges instead of the selection."),

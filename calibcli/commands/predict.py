@@ -8,12 +8,13 @@ from typing import Optional
 import typer
 
 from ..console import stage_command
+from .args import cell_option, run_argument
 
 
 @stage_command
 def command(
-    run: Optional[Path] = typer.Argument(None, help="Run folder with identified.yaml. Default: runs/<cell name>/ with --cell."),
-    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
+    run: Optional[Path] = run_argument("Run folder with identified.yaml."),
+    cell: Optional[Path] = cell_option(),
     file: Path = typer.Option(..., "--file", "-f", help="CSV with q_<joint> columns, rows in visiting order."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output CSV (default RUN/predictions.csv)."),
 ) -> None:

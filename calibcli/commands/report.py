@@ -8,12 +8,13 @@ from typing import Optional
 import typer
 
 from ..console import stage_command
+from .args import cell_option, run_argument
 
 
 @stage_command
 def command(
-    run: Optional[Path] = typer.Argument(None, help="Run folder; every artifact in it is optional. Default: runs/<cell name>/ with --cell."),
-    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
+    run: Optional[Path] = run_argument("Run folder; every artifact in it is optional."),
+    cell: Optional[Path] = cell_option(),
     plots: bool = typer.Option(True, help="Draw the figures (report/*.png)."),
 ) -> None:
     """Write RUN/report/index.html: one page on the whole run (send the report/ folder as is)."""

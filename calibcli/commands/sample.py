@@ -9,6 +9,7 @@ import typer
 
 from ..console import print_table, stage_command
 from ..errors import CalibError
+from .args import cell_option, run_argument
 
 
 def parse_ranges(values: list[str]) -> dict[str, tuple[float, float]]:
@@ -40,8 +41,8 @@ def parse_per_joint(value: Optional[str]) -> int | dict[str, int] | None:
 
 @stage_command
 def command(
-    run: Optional[Path] = typer.Argument(None, help="Run folder (made by `calib model`). Default: runs/<cell name>/ with --cell."),
-    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
+    run: Optional[Path] = run_argument("Run folder (made by `calib model`)."),
+    cell: Optional[Path] = cell_option(),
     per_joint: Optional[str] = typer.Option(None, "--per-joint", help="Grid points per joint (5 splits each range "
                                             "into 4 intervals), or JOINT=N,... (default: cell sampling.per_joint)."),
     random: Optional[int] = typer.Option(None, "--random", help="Draw N uniform random configurations instead of a grid."),

@@ -8,12 +8,13 @@ from typing import Optional
 import typer
 
 from ..console import print_table, stage_command
+from .args import cell_option, run_argument
 
 
 @stage_command
 def command(
-    run: Optional[Path] = typer.Argument(None, help="Run folder (with samples.csv from `calib sample`). Default: runs/<cell name>/ with --cell."),
-    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
+    run: Optional[Path] = run_argument("Run folder (with samples.csv from `calib sample`)."),
+    cell: Optional[Path] = cell_option(),
     count: Optional[int] = typer.Option(None, "--count", "-n", help="Poses to choose (default: twice the "
                                         "identifiable parameters; verification: as many as parameters)."),
     method: str = typer.Option("greedy", help="greedy (DETMAX exchange), anneal, genetic or random."),

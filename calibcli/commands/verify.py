@@ -8,12 +8,13 @@ from typing import Optional
 import typer
 
 from ..console import print_table, stage_command
+from .args import cell_option, run_argument
 
 
 @stage_command
 def command(
-    run: Optional[Path] = typer.Argument(None, help="Run folder with identified.yaml and measurements/verification.csv. Default: runs/<cell name>/ with --cell."),
-    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
+    run: Optional[Path] = run_argument("Run folder with identified.yaml and measurements/verification.csv."),
+    cell: Optional[Path] = cell_option(),
     plot: bool = typer.Option(True, help="Write report/verification.png."),
     reregister: bool = typer.Option(False, help="Re-register the tracker -> base transform on the verification "
                                     "set (when the tracker moved since calibration)."),

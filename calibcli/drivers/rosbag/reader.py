@@ -1,0 +1,168 @@
+"""One pass over a ROS 1 / ROS 2 bag: the robot's joint samples and every marker's samples, time sorted."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ...errors import CalibError
+from .config import BagSettings, marker_ids, tracker_topics
+from .messages import BODY_TYPES, POINT_TYPES, point_of, pose_of, stamp, xyz
+
+
+@dataclass
+class BagData:
+    """Time series read from a bag: joints on the robot's clock, markers on the tracker's."""
+
+    tj: np.ndarray  # (N,)
+    Q: np.ndarray  # (N, nj)
+    marker_t: list[np.ndarray] = field(default_factory=list)  # per model marker (K_m,)
+    marker_p: list[np.ndarray] = field(default_factory=list)  # per model marker (K_m, 3)
+    topics: dict[str, str] = field(default_factory=dict)  # every topic of the bag -> type
+    fmt: str = ""
+
+
+
+def bag_paths(path: Path) -> list[Path]:
+    """What AnyReader opens: the .bag file, or the ROS 2 bag folder (also given as its .db3/.mcap)."""
+    p = path
+    if not p.exists():
+        raise CalibError("bag not found", p)
+    if p.is_file() and p.suffix in (".db3", ".mcap") and (p.parent / "metadata.yaml").is_file():
+        p = p.parent
+    if p.is_file() and p.suffix != ".bag":
+        raise CalibError("is neither a ROS 1 .bag file nor a ROS 2 bag folder (with metadata.yaml)", p)
+    return [p]
+
+
+def read_bag(path: Path, s: BagSettings, joints: list[str]) -> BagData:
+    """One pass over the bag: joint samples (all calibrated joints known) and marker samples."""
+    from rosbags.highlevel import AnyReader, AnyReaderError
+    from rosbags.typesys import Stores, get_typestore
+
+    from ...progress import task
+
+    paths = bag_paths(path)
+    is1 = paths[0].suffix == ".bag"
+    store = get_typestore(Stores.ROS1_NOETIC if is1 else Stores.ROS2_HUMBLE)
+    joints = list(joints)
+    index = {j: k for k, j in enumerate(joints)}
+    roles = tracker_topics(s)
+    js_topic = str(s.cfg["joint_states"])
+    use_header = str(s.cfg["stamps"]) != "bag"
+    names = list(s.markers)
+    mindex = {m: k for k, m in enumerate(names)}
+    mt: list[list[float]] = [[] for _ in names]
+    mp: list[list[list[float]]] = [[] for _ in names]
+    tj: list[float] = []
+    qs: list[list[float]] = []
+    current = [float("nan")] * len(joints)
+    known = 0
+    seen_names: set[str] = set()
+    ids = marker_ids(s) if "marker_array" in roles.values() else {}
+    rb = s.cfg.get("rigid_body") or {}
+    body_points = {mindex[m]: np.asarray(v, float) for m, v in (rb.get("points") or {}).items()}
+    frame = str(rb.get("frame") or rb.get("child_frame") or "")
+    scale = s.cfg["scale"]
+    try:
+        reader = AnyReader(paths, default_typestore=store)
+        reader.open()
+    except (AnyReaderError, OSError, ValueError, KeyError) as exc:
+        raise CalibError(f"cannot be read as a rosbag ({exc})", path) from None
+    try:
+        topics = {name: (info.msgtype or "?") for name, info in reader.topics.items()}
+        listing = ", ".join(f"{n} ({t})" for n, t in sorted(topics.items())) or "none"
+        for topic, role in [(js_topic, "joint states")] + list(roles.items()):
+            if topic not in topics:
+                raise CalibError(f"has no topic {topic} ({role}, from measure.rosbag in the cell); "
+                                 f"its topics are: {listing}", path)
+        if topics[js_topic] != "sensor_msgs/msg/JointState":
+            raise CalibError(f"topic {js_topic} carries {topics[js_topic]}, not sensor_msgs/JointState",
+                             path)
+        for topic, role in roles.items():
+            want = {"marker_array": ("visualization_msgs/msg/MarkerArray",),
+                    "rigid_body": BODY_TYPES}.get(role, POINT_TYPES)
+            if topics[topic] not in want:
+                raise CalibError(f"topic {topic} ({role}) carries {topics[topic]}; expected "
+                                 + " or ".join(w.replace('/msg/', '/') for w in want), path)
+            if role == "rigid_body" and topics[topic].endswith("TFMessage") and not frame:
+                raise CalibError(f"topic {topic} is tf: give rigid_body.frame, the child frame of the "
+                                 "tracked body", s.cell, f"{s.where}.rigid_body")
+        conns = [c for c in reader.connections if c.topic == js_topic or c.topic in roles]
+        total = sum(c.msgcount for c in conns)
+        with task(f"read {path.name}", total) as advance:
+            for n, (con, t_bag, rawdata) in enumerate(reader.messages(connections=conns)):
+                if n % 2000 == 1999:
+                    advance(2000)
+                try:
+                    msg = reader.deserialize(rawdata, con.msgtype)
+                except Exception as exc:  # noqa: BLE001 - a damaged message: say which
+                    raise CalibError(f"message {n} on {con.topic} cannot be decoded ({exc})", path) from None
+                if con.topic == js_topic:
+                    pos = np.asarray(msg.position, float)
+                    if len(pos) < len(msg.name):
+                        continue
+                    for name, v in zip(msg.name, pos):
+                        seen_names.add(name)
+                        k = index.get(name)
+                        if k is not None:
+                            if current[k] != current[k]:
+                                known += 1
+                            current[k] = float(v)
+                    if known == len(joints):
+                        tj.append(stamp(msg, t_bag, use_header))
+                        qs.append(list(current))
+                    continue
+                role = roles[con.topic]
+                if role == "marker_array":
+                    for mk in msg.markers:
+                        if int(mk.action) != 0:
+                            continue
+                        m = ids.get(str(mk.id)) or ids.get(f"{mk.ns}/{mk.id}") or ids.get(str(mk.ns))
+                        if m is None:
+                            continue
+                        mt[mindex[m]].append(stamp(mk, t_bag, use_header))
+                        mp[mindex[m]].append(xyz(mk.pose.position))
+                elif role == "rigid_body":
+                    ts = t_bag
+                    if con.msgtype.endswith("TFMessage"):
+                        items = [(tr, "geometry_msgs/msg/TransformStamped") for tr in msg.transforms
+                                 if tr.child_frame_id.lstrip("/") == frame.lstrip("/")]
+                    else:
+                        items = [(msg, con.msgtype)]
+                    for item, typ in items:
+                        R, p = pose_of(item, typ)
+                        ts = stamp(item, t_bag, use_header)
+                        for k, b in body_points.items():
+                            mt[k].append(ts)
+                            mp[k].append(list(R @ b + p))
+                else:
+                    k = mindex[role]
+                    mt[k].append(stamp(msg, t_bag, use_header))
+                    mp[k].append(point_of(msg, con.msgtype))
+    finally:
+        reader.close()
+    if not tj:
+        missing = [j for j in joints if j not in seen_names]
+        if missing:
+            raise CalibError(f"topic {js_topic} has no joint {', '.join(missing)} (a calibrated joint); "
+                             f"it has: {', '.join(sorted(seen_names)) or 'no joints at all'}", path)
+        raise CalibError(f"topic {js_topic} has no message", path)
+    tj_a = np.asarray(tj)
+    order = np.argsort(tj_a, kind="stable")
+    data = BagData(tj_a[order], np.asarray(qs)[order], topics=topics, fmt="ros1" if is1 else "ros2")
+    for k in range(len(names)):
+        t = np.asarray(mt[k], float)
+        p = np.asarray(mp[k], float).reshape(-1, 3) * scale
+        o = np.argsort(t, kind="stable")
+        data.marker_t.append(t[o])
+        data.marker_p.append(p[o])
+    biggest = max((float(np.nanmax(np.abs(p))) for p in data.marker_p if len(p)), default=0.0)
+    if biggest > 50.0:
+        raise CalibError(f"tracker coordinates up to {biggest:.4g}: give metres (or set measure.rosbag.scale, "
+                         "e.g. 0.001 for millimetres)", path)
+    return data
+
+# -- plateaus, clock offset, plan ----------------------------------------------------------
