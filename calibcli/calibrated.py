@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .artifacts import read_yaml
+from .artifacts.identified import Identified
 from .errors import CalibError
 from .kinematics import KinematicModel
 from .run import IDENTIFIED, RunContext
@@ -42,13 +42,10 @@ class CalibratedRobot:
 
 def load_calibrated(ctx: RunContext, path: Path | None = None) -> CalibratedRobot:
     path = path or ctx.run / IDENTIFIED
-    doc = read_yaml(path, "calib/identified", rerun=f"calib identify {ctx.run}")
-    try:
-        T = np.array(doc["tracker_to_base"]["matrix"], float)
-        theta = np.array(doc["theta"], float)
-        terms = str(doc["model"]).split("+")
-    except (KeyError, TypeError, ValueError):
-        raise CalibError(f"lacks a valid tracker_to_base, theta or model; rerun `calib identify {ctx.run}`", path) from None
+    ident = Identified.read(path, rerun=Identified.remake(ctx.run))
+    T = np.array(ident.tracker_to_base["matrix"], float)
+    theta = np.array(ident.theta, float)
+    terms = ident.model.split("+")
     if T.shape != (4, 4) or theta.shape != (ctx.model.n_params,) or not np.all(np.isfinite(theta)):
         raise CalibError(f"does not fit this run's model ({ctx.model.n_params} parameters); rerun "
                          f"`calib identify {ctx.run}`", path)

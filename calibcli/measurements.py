@@ -7,14 +7,14 @@ Columns: pose, kind (measure|approach), status, time, q_<joint>..., <marker>_x/_
 
 from __future__ import annotations
 
-import io
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .artifacts import atomic_write_text, csv_header_text, make_header, split_csv_header
+from .artifacts import atomic_write_text, csv_header_text, make_header, parse_csv_body, read_csv, split_csv_header
+from .artifacts.measurements import TEXT_COLUMNS, Measurements
 from .errors import CalibError
 
 STATUSES = ("ok", "unreachable", "timeout", "tracker_lost", "too_noisy", "approach")
@@ -102,7 +102,8 @@ class MeasurementLog:
         lines = body.strip().splitlines()
         if not lines or lines[0].split(",") != columns(self.joints, self.markers):
             raise CalibError("its columns do not match the model's joints and markers; use --restart", self.path)
-        frame = read_frame(self.path, body, self.joints, self.markers)
+        frame = read_frame(self.path, parse_csv_body(body, self.path, **Measurements.table_options()),
+                           self.joints, self.markers)
         self.done = dict(zip(frame["pose"], frame["status"]))
         if len(frame):
             self.last_q = frame[[f"q_{j}" for j in self.joints]].to_numpy(float)[-1]
@@ -131,12 +132,14 @@ def measurement_header(path: Path, driver: str, set_name: str, inputs: dict[str,
     return make_header("calib/measurements", path, inputs) | {"driver": driver, "set": set_name} | meta
 
 
-def read_frame(path: Path, body: str, joints: list[str], markers: list[str]):
-    """Parse a measurement body, refusing rows with text or NaN where numbers are due."""
+def read_frame(path: Path, frame, joints: list[str], markers: list[str]):
+    """Check a measurement table (read with Measurements.table_options), refusing text or NaN where
+    numbers are due; blank text cells read as ''."""
     import pandas as pd
 
-    frame = pd.read_csv(io.StringIO(body), dtype={"pose": str, "kind": str, "status": str, "message": str},
-                        keep_default_na=False, na_values={c: [""] for c in columns(joints, markers)[3:]})
+    for col in TEXT_COLUMNS:
+        if col in frame.columns:
+            frame[col] = frame[col].fillna("")
     need = ["q_" + j for j in joints] + [f"{m}_{c}" for m in markers for c in "xyz"]
     for col in need:
         if col not in frame.columns:
@@ -170,13 +173,9 @@ class MeasurementSet:
 def load_measurements(path: Path, joints: list[str], markers: list[str], rerun: str) -> MeasurementSet:
     """Read a measurement file and keep the rows measured with status ok."""
     path = Path(path)
-    if not path.is_file():
-        raise CalibError(f"not found; run `{rerun}` first", path)
-    header, body = split_csv_header(path.read_text(encoding="utf-8"), path)
-    if header.get("schema") != "calib/measurements":
-        raise CalibError(f"is not a calib measurement file (schema {header.get('schema')!r}); "
-                         "import it with `calib measure RUN --driver csv --file F`", path)
-    frame = read_frame(path, body, joints, markers)
+    header, frame = read_csv(path, Measurements.SCHEMA, rerun, check_schema_only=True, **Measurements.table_options())
+    Measurements.from_doc(header, path)  # validated: a one-line error naming the field
+    frame = read_frame(path, frame, joints, markers)
     frame = frame[(frame["status"] == "ok") & (frame["kind"] == "measure")]
     dup = frame["pose"][frame["pose"].duplicated()]
     if len(dup):

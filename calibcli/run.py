@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .artifacts import check_header, input_path, read_yaml
+from .artifacts import check_header, check_schema, input_path, read_yaml
+from .artifacts.model import Model
 from .cell import Cell, load_cell
 from .errors import CalibError
 from .kinematics import KinematicModel, build_model
@@ -124,12 +125,15 @@ def load_context(run: str | Path) -> RunContext:
     """Read RUN/model.yaml, refuse it when cell or URDF changed, rebuild the model."""
     run = Path(run)
     path = run / MODEL
-    doc = read_yaml(path, "calib/model", rerun=f"calib model {run} --cell CELL.yaml", check_inputs=False)
+    rerun = Model.remake(run)
+    doc = read_yaml(path, Model.SCHEMA, rerun=rerun, check_inputs=False)
+    check_schema(path, doc, Model.SCHEMA, rerun)
+    Model.from_doc(doc, path)  # validated: a one-line error naming the field
     try:
         cell_path = input_path(path, doc, "cell")
     except (KeyError, TypeError):
         raise CalibError(f"is not a model artifact; rerun `calib model {run} --cell CELL.yaml`", path) from None
-    check_header(path, doc, "calib/model", rerun=f"calib model {run} --cell {os.path.relpath(cell_path)}")
+    check_header(path, doc, Model.SCHEMA, rerun=f"calib model {run} --cell {os.path.relpath(cell_path)}")
     cell = load_cell(cell_path)
     urdf_path = input_path(path, doc, "urdf")
     urdf = parse_urdf(urdf_path.read_text(encoding="utf-8"), str(urdf_path))

@@ -8,7 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from .artifacts import read_yaml, write_yaml
+from .artifacts import write_yaml
+from .artifacts.truth import Truth
 from .errors import CalibError
 from .gravity import gravity_torques
 from .run import MODEL, TRUTH, RunContext
@@ -102,9 +103,9 @@ def save_truth(run: Path, truth: SimTruth) -> None:
 
 def load_truth(run: Path) -> SimTruth:
     """The simulator's truth for a run (tests and bench only; identify never reads it)."""
-    doc = read_yaml(run / TRUTH, "calib/truth", rerun=f"calib measure {run} --driver sim")
-    return SimTruth(TruthSettings(**doc["settings"]), np.array(doc["theta"]), np.array(doc["tracker_to_base"]),
-                    np.array(doc["marker_points"]))
+    t = Truth.read(run / TRUTH)
+    return SimTruth(TruthSettings(**t.settings), np.array(t.theta), np.array(t.tracker_to_base),
+                    np.array(t.marker_points))
 
 
 def truth_for_run(ctx: RunContext, s: TruthSettings) -> SimTruth:

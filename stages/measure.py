@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from calibcli.artifacts import read_csv, sha256_file
+from calibcli.artifacts import sha256_file
+from calibcli.artifacts.selection import Selection
 from calibcli.drivers import PlannedPose, load_driver
 from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementLog, measurement_header
@@ -39,8 +40,7 @@ def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> t
     sel = selection_path(ctx.run, set_name)
     joints = list(ctx.model.joint_names)
     if sel.exists() and poses is None:
-        _, frame = read_csv(sel, "calib/selection", rerun=f"calib select {ctx.run}" +
-                            (" --set verification" if set_name == "verification" else ""))
+        frame = Selection.read(sel, rerun=Selection.remake(ctx.run, set_name)).table
         cols = [f"q_{j}" for j in joints]
         missing = [c for c in cols if c not in frame.columns]
         if missing:

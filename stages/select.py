@@ -20,7 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from calibcli import progress
-from calibcli.artifacts import read_csv, write_csv
+from calibcli.artifacts import write_csv
+from calibcli.artifacts.samples import Samples
+from calibcli.artifacts.selection import Selection
 from calibcli.errors import CalibError
 from calibcli.observability import O1, criterion, jacobian_blocks, make_design
 from calibcli.run import MODEL, SAMPLES, SELECTION, RunContext, load_context, selection_path
@@ -53,7 +55,8 @@ class SelectResult:
 
 def load_samples(run: Path, ctx: RunContext) -> tuple[dict, list[str], np.ndarray]:
     """samples.csv -> (header, ids, Q (N, n)), refusing a stale or mismatched file."""
-    header, frame = read_csv(run / SAMPLES, "calib/samples", rerun=f"calib sample {run}")
+    samples = Samples.read(run / SAMPLES)
+    header, frame = samples.to_doc(), samples.table
     cols = [f"q_{j}" for j in ctx.model.joint_names]
     missing = [c for c in ["sample"] + cols if c not in frame.columns]
     if missing:
@@ -171,8 +174,7 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
             meta_extra["log_det"] = float(2 * value + 2 * np.sum(np.log(design.scale)))
         meta_extra["evaluations"] = result.evaluations
     else:
-        calib_header, calib_frame = read_csv(run / SELECTION, "calib/selection",
-                                             rerun=f"calib select {run}")
+        calib_frame = Selection.read(run / SELECTION).table
         inputs["calibration_selection"] = run / SELECTION
         taken = {str(s) for s in calib_frame["sample"].dropna()} - {""}
         if poses_file is not None:

@@ -172,3 +172,12 @@ def require_tiago() -> None:
     for f in (TIAGO_TRAIN, TIAGO_VALID, TIAGO_DATA / "tiago_48_schunk.urdf"):
         if not f.is_file():
             pytest.skip(f"TIAGo mocap data not found ({f}); the shared datasets folder is absent")
+
+
+def selection_meta(count: int, set_name: str = "calibration") -> dict:
+    """The header body of a hand-made selection.csv (what `calib select` writes, for a poses file)."""
+    return {"set": set_name, "method": "file", "method_description": "poses written by the test",
+            "criterion": "O1", "criterion_description": "not computed", "index": {"value": None, "random": None},
+            "count": count, "identifiable_parameters": 1, "seed": 0, "iterations": None,
+            "travel": {"metric": "l1", "unordered": 0.0, "ordered": 0.0, "saved": 0.0, "with_approach": 0.0},
+            "approach": {"enabled": False}}

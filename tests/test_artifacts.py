@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from calibcli import __version__, artifacts
+from calibcli import __version__
 from calibcli.artifacts import (
     atomic_write_text,
     read_csv,
@@ -20,6 +20,7 @@ from calibcli.artifacts import (
     write_csv,
     write_yaml,
 )
+from calibcli.artifacts import header as artifacts
 from calibcli.errors import CalibError
 
 HEADER_KEYS = ["schema", "schema_version", "calib_version", "created", "inputs"]

@@ -15,6 +15,7 @@ from core_fixtures import (
     measure_sim,
     measurement_csv,
     random_poses,
+    selection_meta,
 )
 
 from calibcli.artifacts import write_csv
@@ -39,7 +40,7 @@ def write_selection(run, n=16, seed=3, approach_every=4):
     frame = pd.DataFrame({"pose": poses, "kind": kinds})
     for j, name in enumerate(ctx.model.joint_names):
         frame[f"q_{name}"] = [r[j] for r in rows]
-    write_csv(run / "selection.csv", "calib/selection", frame, {"model": run / MODEL})
+    write_csv(run / "selection.csv", "calib/selection", frame, {"model": run / MODEL}, selection_meta(n))
     return frame
 
 

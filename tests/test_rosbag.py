@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from conftest import SMALL_ARM_CELL, SMALL_ARM_URDF, write_cell
+from core_fixtures import selection_meta
 from typer.testing import CliRunner
 
 from calibcli.artifacts import split_csv_header, write_csv
@@ -41,7 +42,7 @@ def make_run(tmp_path: Path, measure: dict, plan: bool = True) -> Path:
         frame = pd.DataFrame({"pose": [f"c{i + 1:03d}" for i in range(len(PLAN_Q))], "kind": "measure"})
         for k, j in enumerate(("j1", "j2", "j3", "j4")):
             frame[f"q_{j}"] = PLAN_Q[:, k]
-        write_csv(run / "selection.csv", "calib/selection", frame, {"model": run / MODEL})
+        write_csv(run / "selection.csv", "calib/selection", frame, {"model": run / MODEL}, selection_meta(len(frame)))
     return run
 
 

@@ -17,14 +17,17 @@ from typing import Any
 import numpy as np
 import yaml
 
-from . import __version__
-from .errors import CalibError
+from .. import __version__
+from ..errors import CalibError
 
 SCHEMA_VERSIONS = {
     "calib/model": 1, "calib/samples": 1, "calib/selection": 1, "calib/measurements": 1,
     "calib/identified": 1, "calib/verification": 1, "calib/corrections": 1, "calib/truth": 1,
     "calib/predictions": 1,
 }
+
+
+HINTS = {"calib/measurements": "import another tool's file with `calib measure RUN --driver csv --file F`"}
 
 
 _Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -145,14 +148,22 @@ def input_path(artifact: Path, header: dict[str, Any], role: str) -> Path:
     return (artifact.parent / header["inputs"][role]["path"]).resolve()
 
 
-def check_header(path: Path, header: dict[str, Any], schema: str, rerun: str) -> None:
-    """Refuse an artifact of another schema/version, or one whose inputs changed since."""
+def check_schema(path: Path, header: dict[str, Any], schema: str, rerun: str) -> None:
+    """Refuse an artifact of another schema, or of a schema version this calib does not read."""
+    if header.get("schema") is None:
+        hint = HINTS.get(schema, f"remake it with `{rerun}`")
+        raise CalibError(f"is not a calib artifact (no '{schema}' header); {hint}", path)
     if header.get("schema") != schema:
         raise CalibError(f"is a '{header.get('schema')}' artifact, expected '{schema}'", path)
     if header.get("schema_version") != SCHEMA_VERSIONS[schema]:
         raise CalibError(
             f"schema version {header.get('schema_version')} but this calib reads version "
             f"{SCHEMA_VERSIONS[schema]}; rerun `{rerun}`", path)
+
+
+def check_header(path: Path, header: dict[str, Any], schema: str, rerun: str) -> None:
+    """Refuse an artifact of another schema/version, or one whose inputs changed since."""
+    check_schema(path, header, schema, rerun)
     for role, rec in (header.get("inputs") or {}).items():
         src = (path.parent / rec["path"]).resolve()
         if not src.is_file():
@@ -212,15 +223,32 @@ def split_csv_header(text: str, path: str | Path | None = None) -> tuple[dict[st
     return header, "".join(body)
 
 
-def read_csv(path: str | Path, schema: str, rerun: str, check_inputs: bool = True):
-    """Load a CSV artifact -> (header, DataFrame), checking schema and inputs like `read_yaml`."""
+def parse_csv_body(body: str, path: str | Path, **options: Any):
+    """The table under a CSV artifact's header as a DataFrame (pandas.read_csv `options`)."""
     import pandas as pd
 
+    if not body.strip():
+        return pd.DataFrame()
+    try:
+        return pd.read_csv(io.StringIO(body), **options)
+    except (pd.errors.ParserError, ValueError) as exc:
+        raise CalibError(f"its table cannot be read ({str(exc).strip()}); restore the file or remake it",
+                         path) from None
+
+
+def read_csv(path: str | Path, schema: str, rerun: str, check_inputs: bool = True,
+             check_schema_only: bool = False, **options: Any):
+    """Load a CSV artifact -> (header, DataFrame), checking schema and inputs like `read_yaml`.
+
+    The one reader of CSV artifacts. check_schema_only checks schema and version but not the
+    inputs (measurement files); `options` go to pandas.read_csv (column types, blanks).
+    """
     path = Path(path)
     if not path.is_file():
         raise CalibError(f"not found; run `{rerun}` first", path)
     header, body = split_csv_header(path.read_text(encoding="utf-8"), path)
-    if check_inputs:
+    if check_schema_only:
+        check_schema(path, header, schema, rerun)
+    elif check_inputs:
         check_header(path, header, schema, rerun)
-    frame = pd.read_csv(io.StringIO(body)) if body.strip() else pd.DataFrame()
-    return header, frame
+    return header, parse_csv_body(body, path, **options)

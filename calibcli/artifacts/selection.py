@@ -1,0 +1,71 @@
+"""RUN/selection.csv and selection-verification.csv (`calib select`): the poses to measure, in order."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .base import NOT_IN_DOC, Artifact
+
+
+def _g4(v: Any) -> str:
+    return "-" if v is None else f"{v:.4g}"
+
+
+@dataclass(frozen=True, kw_only=True)
+class Selection(Artifact):
+    SCHEMA = "calib/selection"
+    STAGE = "select"
+    CSV = True
+
+    set: str
+    method: str
+    method_description: str | None
+    criterion: str
+    criterion_description: str
+    index: dict[str, Any]  # value, random {value, min, max, draws} | None, ...
+    count: int
+    identifiable_parameters: int
+    seed: int
+    iterations: dict[str, int] | None
+    travel: dict[str, Any]
+    approach: dict[str, Any]
+    candidates: dict[str, int] | None = None
+    evaluations: int | None = None
+    timing: dict[str, float] | None = None
+    table: Any = field(default=None, compare=False, repr=False, metadata=NOT_IN_DOC)
+
+    @classmethod
+    def remake(cls, run: Path | str, set_name: str = "calibration") -> str:
+        return f"calib select {run}" + (" --set verification" if set_name == "verification" else "")
+
+    @classmethod
+    def table_options(cls) -> dict[str, Any]:
+        return {"dtype": {"pose": str, "kind": str, "sample": str}}
+
+    @property
+    def random_value(self) -> float | None:
+        r = self.index.get("random")
+        return r.get("value") if isinstance(r, dict) else None
+
+    @property
+    def approach_rows(self) -> int:
+        return int((self.table["kind"] == "approach").sum()) if self.table is not None and "kind" in self.table else 0
+
+    def summary_rows(self) -> list[tuple[str, str]]:
+        crit = self.criterion
+        rows = [("poses", str(self.count)), ("identifiable parameters", str(self.identifiable_parameters)),
+                ("method", self.method), (f"{crit} ({'log' if crit == 'O1' else 'value'})", _g4(self.index.get("value")))]
+        if self.random_value is not None:
+            rows.append((f"{crit} of a random draw", _g4(self.random_value)))
+        if self.set == "calibration":
+            rows += [("candidates", str((self.candidates or {}).get("used", 0))),
+                     ("iterations", str((self.iterations or {}).get("done", 0)))]
+        t = self.travel
+        before, after = float(t["unordered"]), float(t["ordered"])
+        saved = 100 * (1 - after / before) if before > 0 else 0.0
+        rows += [("travel unordered", f"{before:.2f}"), ("travel ordered", f"{after:.2f}"),
+                 ("travel saved", f"{saved:.0f} %"), ("approach poses", str(self.approach_rows)),
+                 ("seconds", f"{(self.timing or {}).get('total_s', float('nan')):.2f}")]
+        return rows
