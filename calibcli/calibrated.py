@@ -1,4 +1,4 @@
-"""The identified robot (from identified.yaml): predictions with compliance and backlash included."""
+"""The identified robot (from identified.yaml): predictions with its error model's joint terms included."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from .artifacts import read_yaml
 from .errors import CalibError
 from .kinematics import KinematicModel
 from .run import IDENTIFIED, RunContext
+from .terms import joint_inputs, model_terms
 
 
 @dataclass(frozen=True)
@@ -20,15 +21,14 @@ class CalibratedRobot:
     ctx: RunContext
     model: KinematicModel  # base placement = identified tracker -> base_link
     theta: np.ndarray
-    compliance: bool
-    backlash: bool
+    terms: tuple[str, ...] = ()  # the joint terms of its error model, e.g. ("compliance", "backlash")
 
-    def torques(self, Q: np.ndarray) -> np.ndarray | None:
-        if not self.compliance:
-            return None
-        from .simulation import cell_gravity_torques
+    def inputs(self, Q: np.ndarray, direction: np.ndarray | None = None):
+        """The joint terms' per-row inputs (a term reading approach sides is skipped without them)."""
+        from .gravity import cell_gravity_torques
 
-        return cell_gravity_torques(self.ctx, Q)
+        return joint_inputs(self.terms, np.atleast_2d(np.asarray(Q, float)), direction,
+                            lambda q: cell_gravity_torques(self.ctx, q))
 
     def markers(self, Q: np.ndarray, direction: np.ndarray | None = None) -> np.ndarray:
         """Predicted marker positions in the tracker frame, (N, M, 3)."""
@@ -36,8 +36,7 @@ class CalibratedRobot:
 
     def tool_frames(self, Q: np.ndarray, direction: np.ndarray | None = None) -> np.ndarray:
         """Predicted tool_link poses in the tracker frame, (N, 4, 4)."""
-        d = np.nan_to_num(direction) if (self.backlash and direction is not None) else None
-        return self.model.tool_frames(self.theta, Q, self.torques(Q), d)
+        return self.model.tool_frames(self.theta, Q, self.inputs(Q, direction))
 
 
 def load_calibrated(ctx: RunContext, path: Path | None = None) -> CalibratedRobot:
@@ -46,10 +45,10 @@ def load_calibrated(ctx: RunContext, path: Path | None = None) -> CalibratedRobo
     try:
         T = np.array(doc["tracker_to_base"]["matrix"], float)
         theta = np.array(doc["theta"], float)
-        terms = str(doc["model"]).split("+")
+        terms = model_terms(str(doc["model"]))
     except (KeyError, TypeError, ValueError):
         raise CalibError(f"lacks a valid tracker_to_base, theta or model; rerun `calib identify {ctx.run}`", path) from None
     if T.shape != (4, 4) or theta.shape != (ctx.model.n_params,) or not np.all(np.isfinite(theta)):
         raise CalibError(f"does not fit this run's model ({ctx.model.n_params} parameters); rerun "
                          f"`calib identify {ctx.run}`", path)
-    return CalibratedRobot(ctx, ctx.model.with_base(T), theta, "compliance" in terms, "backlash" in terms)
+    return CalibratedRobot(ctx, ctx.model.with_base(T), theta, terms)

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .pinocchio_q import configuration_map
+
+if TYPE_CHECKING:
+    from .run import RunContext
 
 
 @lru_cache(maxsize=8)
@@ -48,3 +52,10 @@ def gravity_torques(urdf_text: str, base_link: str, tool_link: str, joint_names:
         g = pin.computeGeneralizedGravity(model, data, full(q))
         out[i] = [g[model.joints[jid].idx_v] for jid in ids]
     return out
+
+
+def cell_gravity_torques(ctx: RunContext, Q: np.ndarray) -> np.ndarray:
+    """Gravity torques of a run's robot with its measurement tool, at each configuration (N, nj)."""
+    c = ctx.cell
+    return gravity_torques(ctx.urdf.text, c.base_link, c.tool_link, list(ctx.model.joint_names), Q,
+                           c.gravity, c.tool_mass, c.tool_com)

@@ -1,18 +1,20 @@
 """The identifiable (minimal) parameter set: column-pivoted QR in a fixed priority order.
 
-Columns are normalised, then taken in priority order (base, markers, joints base-to-tip,
-translations before rotations); a column is kept when what is left of it after projecting out
+Columns are normalised, then taken in priority order (each parameter's rank class: base,
+points (markers, a measurement kind's unknowns), placements base-to-tip, joint terms); a column is kept when what is left of it after projecting out
 the kept ones exceeds `tol` (the largest possible pivot being 1). The order, not round-off,
 decides between equivalent parameters, so the set is the same on every machine.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from .kinematics import KinematicModel
+from .parameters import Parameter
 
 DEFAULT_TOL = 1e-6
 
@@ -27,28 +29,20 @@ class Identifiability:
     condition_number: float  # of the column-normalised identifiable Jacobian
 
 
-def priority_order(model: KinematicModel, candidates: list[int]) -> list[int]:
-    """Candidates sorted base, markers, then placements base-to-tip (layout order), then the rest."""
-    def rank(i: int) -> tuple[int, int]:
-        group = model.parameters[i].group
-        if group == "base":
-            return (0, i)
-        if group == "markers":
-            return (1, i)
-        if group in ("compliance", "backlash"):
-            return (3, i)
-        return (2, i)
-    return sorted(candidates, key=rank)
+def priority_order(params: Sequence[Parameter], candidates: list[int]) -> list[int]:
+    """Candidates sorted by rank class (base, points, placements, joint terms), then layout order."""
+    return sorted(candidates, key=lambda i: (params[i].rank, i))
 
 
-def analyse(J: np.ndarray, model: KinematicModel, candidates: list[int], tol: float = DEFAULT_TOL) -> Identifiability:
-    """Rank analysis of the stacked Jacobian J (rows x n_params) restricted to `candidates`."""
+def analyse(J: np.ndarray, params: Sequence[Parameter], candidates: list[int],
+            tol: float = DEFAULT_TOL) -> Identifiability:
+    """Rank analysis of the stacked Jacobian J (rows x len(params)) restricted to `candidates`."""
     A = J.reshape(-1, J.shape[-1])
     norms = np.linalg.norm(A, axis=0)
     basis: list[np.ndarray] = []
     kept: list[int] = []
     pivots: dict[int, float] = {}
-    for i in priority_order(model, candidates):
+    for i in priority_order(params, candidates):
         if norms[i] <= 1e-12:
             pivots[i] = 0.0
             continue

@@ -1,22 +1,26 @@
 """The error-parametrised kinematic chain: marker positions in the tracker frame and their Jacobian.
 
 p_ij = T_tb exp(d_b) * prod_k [M_k exp(d_k) Motion_k(q_eff)] * m_j, batched over poses i and
-markers j; q_eff = q - c * tau_gravity(q) - b * approach_direction (compliance, backlash): with
-c, b > 0 the link sags away from the torque its joint holds against gravity (tau_gravity, what
-Pinocchio's generalized gravity gives) and lags behind its direction of travel by the half play b.
+markers j; q_eff = q + the shifts of the active joint terms (calibcli.terms: compliance
+-c * tau_gravity, backlash -b * approach side, ...). Which terms are active for a set of rows,
+and their per-row inputs, is a mapping {term name: input} (`terms.joint_inputs`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from .errors import CalibError
-from .parameters import Parameter, joint_term_parameters, marker_parameters, placement_parameters
+from .parameters import Parameter
 from .se3 import axis_rotations, exp6, right_jacobian
+from .terms import BASE, MARKERS, PLACEMENTS, JointTerm, joint_terms
 from .urdf import Urdf
+
+Inputs = Mapping[str, "np.ndarray | None"] | None  # active joint terms -> their per-row input
 
 
 @dataclass(frozen=True)
@@ -42,6 +46,7 @@ class KinematicModel:
     marker_names: tuple[str, ...]
     parameters: tuple[Parameter, ...]
     bounded: tuple[bool, ...] = ()  # False: a continuous joint, its range only a sampling range
+    joint_blocks: tuple[tuple[JointTerm, slice], ...] = ()  # each joint term and its parameters
 
     def is_bounded(self, j: int) -> bool:
         return not self.bounded or self.bounded[j]
@@ -59,15 +64,12 @@ class KinematicModel:
         start = 6 * len(self.placements)
         return slice(start, start + 3 * len(self.marker_names))
 
-    @property
-    def compliance_slice(self) -> slice:
-        start = self.marker_slice.stop
-        return slice(start, start + self.n_joints)
-
-    @property
-    def backlash_slice(self) -> slice:
-        start = self.compliance_slice.stop
-        return slice(start, start + self.n_joints)
+    def term_slice(self, name: str) -> slice:
+        """The parameters of a joint term, e.g. 'compliance'."""
+        for term, sl in self.joint_blocks:
+            if term.name == name:
+                return sl
+        raise KeyError(f"no error term '{name}' in this model")
 
     def index(self, name: str) -> int:
         """Position of a parameter by its full name, e.g. 'elbow_joint.tz'."""
@@ -90,15 +92,15 @@ class KinematicModel:
     def marker_points(self, theta: np.ndarray) -> np.ndarray:
         return theta[self.marker_slice].reshape(-1, 3)
 
-    def effective_joints(self, theta: np.ndarray, Q: np.ndarray, tau: np.ndarray | None = None,
-                         direction: np.ndarray | None = None) -> np.ndarray:
-        """Link-side joint values: the encoder's q less compliance (c * tau) and backlash (b * approach side)."""
+    def _active(self, inputs: Inputs) -> list[tuple[JointTerm, slice]]:
+        return [(t, sl) for t, sl in self.joint_blocks if inputs and t.name in inputs]
+
+    def effective_joints(self, theta: np.ndarray, Q: np.ndarray, inputs: Inputs = None) -> np.ndarray:
+        """Link-side joint values: the encoder's q plus each active joint term's shift."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         out = Q.copy()
-        if tau is not None:
-            out = out - theta[self.compliance_slice] * tau
-        if direction is not None:
-            out = out - theta[self.backlash_slice] * direction
+        for term, sl in self._active(inputs):
+            out = out + term.shift(theta[sl], Q, inputs[term.name])
         return out
 
     def _propagate(self, theta: np.ndarray, Qeff: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
@@ -119,25 +121,23 @@ class KinematicModel:
                 T = T @ M
         return frames, T
 
-    def tool_frames(self, theta: np.ndarray, Q: np.ndarray, tau: np.ndarray | None = None,
-                    direction: np.ndarray | None = None) -> np.ndarray:
+    def tool_frames(self, theta: np.ndarray, Q: np.ndarray, inputs: Inputs = None) -> np.ndarray:
         """tool_link poses in the tracker frame, (N, 4, 4)."""
-        return self._propagate(theta, self.effective_joints(theta, Q, tau, direction))[1]
+        return self._propagate(theta, self.effective_joints(theta, Q, inputs))[1]
 
-    def markers(self, theta: np.ndarray, Q: np.ndarray, tau: np.ndarray | None = None,
-                direction: np.ndarray | None = None) -> np.ndarray:
+    def markers(self, theta: np.ndarray, Q: np.ndarray, inputs: Inputs = None) -> np.ndarray:
         """Marker positions in the tracker frame [m], (N, M, 3)."""
-        return self.points_at(theta, self.tool_frames(theta, Q, tau, direction))
+        return self.points_at(theta, self.tool_frames(theta, Q, inputs))
 
     def points_at(self, theta: np.ndarray, tool_frames: np.ndarray) -> np.ndarray:
         """The marker points of theta carried by tool_link frames (N, 4, 4) -> (N, M, 3)."""
         T = tool_frames
         return np.einsum("nij,mj->nmi", T[:, :3, :3], self.marker_points(theta)) + T[:, None, :3, 3]
 
-    def jacobian(self, theta: np.ndarray, Q: np.ndarray, tau: np.ndarray | None = None,
-                 direction: np.ndarray | None = None) -> np.ndarray:
+    def jacobian(self, theta: np.ndarray, Q: np.ndarray, inputs: Inputs = None) -> np.ndarray:
         """d markers / d theta, (N, M, 3, P): analytic, exact at any theta (uses exp's right Jacobian)."""
-        Qeff = self.effective_joints(theta, Q, tau, direction)
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        Qeff = self.effective_joints(theta, Q, inputs)
         frames, T = self._propagate(theta, Qeff)
         p = self.points_at(theta, T)
         n, nm = p.shape[:2]
@@ -156,10 +156,8 @@ class KinematicModel:
         ms = self.marker_slice
         for j in range(nm):
             J[:, j, :, ms.start + 3 * j: ms.start + 3 * j + 3] = T[:, :3, :3]
-        if tau is not None:
-            J[..., self.compliance_slice] = -dq * tau[:, None, None, :]
-        if direction is not None:
-            J[..., self.backlash_slice] = -dq * direction[:, None, None, :]
+        for term, sl in self._active(inputs):
+            J[..., sl] = term.jacobian(dq, theta[sl], Q, inputs[term.name])
         return J
 
 
@@ -191,7 +189,7 @@ def build_model(urdf: Urdf, base_link: str, tool_link: str, markers: list[str],
     selected = [j for j in movable if j in selected]  # chain order
     ranges = ranges or {}
     placements = [Placement("base", np.eye(4), None, np.zeros(3), None)]
-    params: list[Parameter] = placement_parameters("base", None, None)
+    params: list[Parameter] = BASE.parameters()
     lower, upper, types, bounded = [], [], [], []
     for j in chain:
         if j.name in selected:
@@ -209,9 +207,13 @@ def build_model(urdf: Urdf, base_link: str, tool_link: str, markers: list[str],
         else:
             motion, ax, idx = None, None, None
         placements.append(Placement(j.name, j.origin, motion, j.axis, idx))
-        params += placement_parameters(j.name, motion, ax)
+        params += PLACEMENTS.parameters(j.name, motion, ax)
     for m in markers:
-        params += marker_parameters(m)
-    params += joint_term_parameters(selected, types)
+        params += MARKERS.parameters(m)
+    blocks = []
+    for term in joint_terms():
+        own = term.parameters(selected, types)
+        blocks.append((term, slice(len(params), len(params) + len(own))))
+        params += own
     return KinematicModel(tuple(placements), tuple(selected), tuple(types), np.array(lower),
-                          np.array(upper), tuple(markers), tuple(params), tuple(bounded))
+                          np.array(upper), tuple(markers), tuple(params), tuple(bounded), tuple(blocks))

@@ -10,24 +10,11 @@ import numpy as np
 
 from .artifacts import read_yaml, write_yaml
 from .errors import CalibError
-from .gravity import gravity_torques
+from .gravity import cell_gravity_torques
 from .run import MODEL, TRUTH, RunContext
 from .se3 import inverse
-
-
-@dataclass(frozen=True)
-class TruthSettings:
-    """How far the true robot is from nominal (1-sigma), and its non-geometric effects."""
-
-    seed: int = 0
-    placement_translation: float = 1.0e-3  # [m] per axis per joint placement
-    placement_rotation: float = 1.5e-3  # [rad] per axis per joint placement (offsets included)
-    marker: float = 0.5e-3  # [m] per axis per marker point
-    compliance: float = 0.0  # [rad/(N m)] typical joint compliance; 0 = rigid
-    backlash: float = 0.0  # [rad] typical half play; 0 = none
-
-    def as_dict(self) -> dict[str, Any]:
-        return dict(self.__dict__)
+from .sim_settings import TruthSettings
+from .terms import joint_inputs
 
 
 @dataclass
@@ -40,23 +27,16 @@ class SimTruth:
     marker_points: np.ndarray
     extra: dict[str, Any] = field(default_factory=dict)
 
-    def tau(self, ctx: RunContext, Q: np.ndarray) -> np.ndarray | None:
-        if self.settings.compliance == 0:
-            return None
-        return cell_gravity_torques(ctx, Q)
+    def active_terms(self, ctx: RunContext) -> tuple[str, ...]:
+        """The joint terms the true robot has: those with a non-zero true value."""
+        return tuple(t.name for t, sl in ctx.model.joint_blocks if np.any(self.theta[sl] != 0))
 
     def markers(self, ctx: RunContext, Q: np.ndarray, direction: np.ndarray | None) -> np.ndarray:
         """Noise-free true marker positions in the tracker frame."""
         model = ctx.model.with_base(self.tracker_to_base)
-        use_dir = direction if self.settings.backlash else None
-        return model.markers(self.theta, Q, self.tau(ctx, Q), use_dir)
-
-
-def cell_gravity_torques(ctx: RunContext, Q: np.ndarray) -> np.ndarray:
-    """Gravity torques of the run's robot with its measurement tool, at each configuration."""
-    c = ctx.cell
-    return gravity_torques(ctx.urdf.text, c.base_link, c.tool_link, list(ctx.model.joint_names), Q,
-                           c.gravity, c.tool_mass, c.tool_com)
+        inputs = joint_inputs(self.active_terms(ctx), np.atleast_2d(Q), direction,
+                              lambda q: cell_gravity_torques(ctx, q))
+        return model.markers(self.theta, Q, inputs)
 
 
 def _random_rotation(rng: np.random.Generator) -> np.ndarray:
@@ -81,9 +61,8 @@ def make_truth(ctx: RunContext, s: TruthSettings) -> SimTruth:
     nominal[unknown] = rng.uniform([-0.08, -0.08, 0.02], [0.08, 0.08, 0.15], (int(unknown.sum()), 3))
     markers = nominal + rng.normal(0, s.marker, nominal.shape)
     theta[model.marker_slice] = markers.ravel()
-    revolute = np.array([t == "revolute" for t in model.joint_types])
-    theta[model.compliance_slice] = s.compliance * rng.uniform(0.5, 1.5, model.n_joints) * revolute
-    theta[model.backlash_slice] = s.backlash * rng.uniform(0.5, 1.5, model.n_joints) * revolute
+    for term, sl in model.joint_blocks:
+        theta[sl] = term.draw(rng, s.scale(term.name), model.joint_types)
     if "pose" in (ctx.cell.raw.get("tracker") or {}):
         base_in_tracker = inverse(ctx.cell.tracker_pose)
     else:  # a tracker a few metres away, looking at the robot from an arbitrary direction

@@ -107,15 +107,16 @@ def corrections(robot: CalibratedRobot) -> dict:
             ax = int(np.argmax(np.abs(pl.axis)))
             sign = float(np.sign(pl.axis[ax]))
             entry["offset"] = float(sign * d[3 + ax] if pl.motion == "revolute" else sign * d[ax])
-            j = pl.joint_index
-            if robot.compliance:
-                entry["compliance"] = float(theta[model.compliance_slice][j])
-            if robot.backlash:
-                entry["backlash"] = float(theta[model.backlash_slice][j])
+            for term, sl in model.joint_blocks:  # the joint terms' values on this joint
+                if term.name in robot.terms:
+                    for p, v in zip(model.parameters[sl], theta[sl]):
+                        if p.element == pl.name:
+                            entry[p.group] = float(v)
         rows.append(entry)
     T = model.placements[0].origin
-    note = ("compliance and backlash cannot be expressed in a URDF: the URDF holds the geometric "
-            "calibration; `calib predict` applies the full model") if (robot.compliance or robot.backlash) else ""
+    outside = [t.name for t, _ in model.joint_blocks if t.name in robot.terms and not t.in_urdf]
+    note = (f"{' and '.join(outside)} cannot be expressed in a URDF: the URDF holds the geometric "
+            "calibration; `calib predict` applies the full model") if outside else ""
     return {"tracker_to_base": {"xyz": T[:3, 3], "rpy": matrix_to_rpy(T[:3, :3])},
             "markers": {m: model.marker_points(theta)[j] for j, m in enumerate(model.marker_names)},
             "joints": rows, "note": note}

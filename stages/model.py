@@ -78,7 +78,7 @@ def run_model(run: Path, cell_path: Path, seed: int = 0, configurations: int = 6
     markers = placeholder_markers(cell)
     J = model.jacobian(model.zero_theta(markers), Q)
     geometric = [i for i, p in enumerate(model.parameters) if p.geometric]
-    result = analyse(J, model, geometric, tol)
+    result = analyse(J, model.parameters, geometric, tol)
     kept = set(result.kept)
     counts = Counter()
     for i in result.kept:

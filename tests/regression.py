@@ -72,6 +72,7 @@ def figures(case: Case) -> dict:
     from calibcli.calibrated import CalibratedRobot
     from calibcli.measurements import load_measurements
     from calibcli.run import load_context
+    from calibcli.terms import model_terms
     from stages.identify import IdentifyOptions, identify
     from stages.model import run_model
     from stages.verify import evaluate
@@ -87,9 +88,7 @@ def figures(case: Case) -> dict:
         ver_set = load_measurements(run / "measurements/verification.csv", joints, markers, "")
         opts = IdentifyOptions(**case.identify)
         res = identify(ctx, cal_set, opts)
-        terms = opts.model.split("+")
-        robot = CalibratedRobot(ctx, ctx.model.with_base(res.tracker_to_base), res.theta,
-                                "compliance" in terms, "backlash" in terms)
+        robot = CalibratedRobot(ctx, ctx.model.with_base(res.tracker_to_base), res.theta, model_terms(opts.model))
         ver = evaluate(ctx, robot, ver_set)
         out = {
             "identifiable": names,

@@ -25,7 +25,7 @@ def analysed(model, markers, count=60, seed=0, candidates=None):
     J = model.jacobian(model.zero_theta(markers), Q)
     if candidates is None:
         candidates = [i for i, p in enumerate(model.parameters) if p.geometric]
-    return analyse(J, model, candidates), J, candidates
+    return analyse(J, model.parameters, candidates), J, candidates
 
 
 def names(model, idx):
@@ -42,7 +42,7 @@ def counts(model, kept):
 
 def check_absorbed_by(model, result):
     """Every dropped parameter is explained by kept ones that came before it in priority order."""
-    order = {i: k for k, i in enumerate(priority_order(model, list(result.pivots)))}
+    order = {i: k for k, i in enumerate(priority_order(model.parameters, list(result.pivots)))}
     for i, combo in result.dropped.items():
         assert combo, f"{model.parameters[i].name} dropped with nothing absorbing it"
         for k, coef in combo:
@@ -115,25 +115,25 @@ def test_tiago_one_marker(tiago_urdf):
 def test_deterministic_and_decided_by_priority(tiago_urdf):
     model = build_model(load_urdf(tiago_urdf), "base_footprint", "wrist_ft_tool_link", list("abcd"))
     first, J, candidates = analysed(model, TIAGO_MARKERS)
-    again = analyse(J, model, candidates)
+    again = analyse(J, model.parameters, candidates)
     assert again.kept == first.kept and again.pivots == first.pivots and again.dropped == first.dropped
     # the order the candidates are given in does not matter: the priority order decides
     shuffled = list(np.random.default_rng(30).permutation(candidates))
-    assert analyse(J, model, [int(i) for i in shuffled]).kept == first.kept
+    assert analyse(J, model.parameters, [int(i) for i in shuffled]).kept == first.kept
     # nor does the scale of a column (columns are normalised first)
     Js = J.copy()
     Js[..., model.index("arm_3_joint.tx")] *= 1e4
     Js[..., model.index("base.rz")] *= 1e-4
-    assert analyse(Js, model, candidates).kept == first.kept
+    assert analyse(Js, model.parameters, candidates).kept == first.kept
     # another draw of configurations gives the same set
     assert analysed(model, TIAGO_MARKERS, seed=7)[0].kept == first.kept
     # the first candidate in priority order always has pivot 1
-    assert first.pivots[priority_order(model, candidates)[0]] == pytest.approx(1.0)
+    assert first.pivots[priority_order(model.parameters, candidates)[0]] == pytest.approx(1.0)
 
 
 def test_priority_order(small_urdf):
     model = build_model(load_urdf(small_urdf), "base_link", "tool", ["m1", "m2"])
-    order = priority_order(model, list(range(model.n_params))[::-1])
+    order = priority_order(model.parameters, list(range(model.n_params))[::-1])
     groups = [model.parameters[i].group for i in order]
     assert groups[:6] == ["base"] * 6
     assert groups[6:12] == ["markers"] * 6

@@ -248,7 +248,7 @@ def test_compliance_recovered(tmp_path):
         p = params[f"compliance.{name}"]
         if p["status"] != "estimated":
             continue
-        true = truth.theta[ctx.model.compliance_slice][j]
+        true = truth.theta[ctx.model.term_slice("compliance")][j]
         assert abs(p["estimate"] - true) < 4 * p["std_error"], (name, p, true)
         if abs(true) > 10 * p["std_error"]:
             checked += 1
@@ -276,7 +276,7 @@ def test_backlash_recovered(tmp_path):
     for j, name in enumerate(ctx.model.joint_names):
         p = params[f"backlash.{name}"]
         assert p["status"] == "estimated", p
-        true = truth.theta[ctx.model.backlash_slice][j]
+        true = truth.theta[ctx.model.term_slice("backlash")][j]
         assert abs(p["estimate"] - true) < 4 * p["std_error"], (name, p, true)
         assert p["std_error"] < 0.2 * b
         n += 1

@@ -68,8 +68,8 @@ def test_parameter_layout(small_urdf):
     assert names[:6] == ["base.tx", "base.ty", "base.tz", "base.rx", "base.ry", "base.rz"]
     assert names[6:12] == [f"j1.{a}" for a in ("tx", "ty", "tz", "rx", "ry", "rz")]
     assert names[model.marker_slice] == [f"marker.m{i}.{c}" for i in (1, 2, 3) for c in "xyz"]
-    assert names[model.compliance_slice] == [f"compliance.{j}" for j in SMALL_ARM_MOVABLE]
-    assert names[model.backlash_slice] == [f"backlash.{j}" for j in SMALL_ARM_MOVABLE]
+    assert names[model.term_slice("compliance")] == [f"compliance.{j}" for j in SMALL_ARM_MOVABLE]
+    assert names[model.term_slice("backlash")] == [f"backlash.{j}" for j in SMALL_ARM_MOVABLE]
     assert model.n_params == 36 + 9 + 8
     offsets = [p.name for p in model.parameters if p.group == "offsets"]
     assert offsets == ["j1.rz", "j2.ry", "j3.tx", "j4.rz"]  # about / along each joint's axis
@@ -130,24 +130,23 @@ def test_compliance_and_backlash_shift_joints(small_urdf):
     theta = model.zero_theta(MARKERS)
     c = np.array([1e-3, 2e-3, 1e-4, 3e-3])
     b = np.array([1e-4, -2e-4, 5e-5, 1e-4])
-    theta[model.compliance_slice], theta[model.backlash_slice] = c, b
+    theta[model.term_slice("compliance")], theta[model.term_slice("backlash")] = c, b
     Q = random_configurations(model, 6, seed=18)
     rng = np.random.default_rng(19)
     tau = rng.normal(size=Q.shape) * 5
     direction = rng.choice([-1.0, 1.0], size=Q.shape)
-    got = model.markers(theta, Q, tau, direction)
+    got = model.markers(theta, Q, {"compliance": tau, "backlash": direction})
     ref = model.markers(theta, Q - c * tau - b * direction)
     np.testing.assert_allclose(got, ref, atol=1e-15)
     np.testing.assert_allclose(model.markers(theta, Q), model.markers(model.zero_theta(MARKERS), Q))
 
 
-def central_differences(model, theta, Q, tau, direction, h=1e-6):
+def central_differences(model, theta, Q, inputs, h=1e-6):
     cols = []
     for i in range(model.n_params):
         e = np.zeros_like(theta)
         e[i] = h
-        cols.append((model.markers(theta + e, Q, tau, direction)
-                     - model.markers(theta - e, Q, tau, direction)) / (2 * h))
+        cols.append((model.markers(theta + e, Q, inputs) - model.markers(theta - e, Q, inputs)) / (2 * h))
     return np.stack(cols, axis=-1)
 
 
@@ -156,12 +155,13 @@ def check_jacobian(model, Q, seed):
     rng = np.random.default_rng(seed)
     theta = rng.normal(size=model.n_params) * 0.02  # placement errors of ~1 cm / 1 deg
     theta[model.marker_slice] = (MARKERS + rng.normal(size=MARKERS.shape) * 0.01).ravel()
-    theta[model.compliance_slice] = rng.uniform(1e-4, 3e-3, size=model.n_joints)
-    theta[model.backlash_slice] = rng.uniform(-1e-3, 1e-3, size=model.n_joints)
+    theta[model.term_slice("compliance")] = rng.uniform(1e-4, 3e-3, size=model.n_joints)
+    theta[model.term_slice("backlash")] = rng.uniform(-1e-3, 1e-3, size=model.n_joints)
     tau = rng.normal(size=Q.shape) * 10
     direction = rng.choice([-1.0, 1.0], size=Q.shape)
-    J = model.jacobian(theta, Q, tau, direction)
-    Jn = central_differences(model, theta, Q, tau, direction)
+    inputs = {"compliance": tau, "backlash": direction}
+    J = model.jacobian(theta, Q, inputs)
+    Jn = central_differences(model, theta, Q, inputs)
     assert J.shape == Jn.shape
     err = np.linalg.norm((J - Jn).reshape(-1, model.n_params), axis=0)
     scale = np.linalg.norm(Jn.reshape(-1, model.n_params), axis=0)
@@ -169,9 +169,9 @@ def check_jacobian(model, Q, seed):
     rel = err / scale
     worst = int(np.argmax(rel))
     assert rel.max() <= 1e-6, f"{model.parameters[worst].name}: relative error {rel.max():.2e}"
-    # without tau / direction the joint-term columns are zero and the rest unchanged
+    # without their inputs the joint-term columns are zero and the rest unchanged
     J0 = model.jacobian(theta, Q)
-    assert not J0[..., model.compliance_slice].any() and not J0[..., model.backlash_slice].any()
+    assert not J0[..., model.term_slice("compliance")].any() and not J0[..., model.term_slice("backlash")].any()
 
 
 def test_jacobian_matches_finite_differences_small_arm(small_urdf):
@@ -249,9 +249,9 @@ def test_compliance_and_backlash_move_the_link_against_load_and_travel(small_urd
     """q_link = q - c tau - b side: a positive compliance sags the link away from the holding torque."""
     model = small_model(small_urdf)
     theta = model.zero_theta(np.zeros((len(model.marker_names), 3)))
-    theta[model.compliance_slice] = 1e-3
-    theta[model.backlash_slice] = 2e-3
+    theta[model.term_slice("compliance")] = 1e-3
+    theta[model.term_slice("backlash")] = 2e-3
     Q = np.zeros((1, model.n_joints))
     tau = np.full((1, model.n_joints), 10.0)
     side = np.ones((1, model.n_joints))
-    np.testing.assert_allclose(model.effective_joints(theta, Q, tau, side), -(1e-2 + 2e-3))
+    np.testing.assert_allclose(model.effective_joints(theta, Q, {"compliance": tau, "backlash": side}), -(1e-2 + 2e-3))

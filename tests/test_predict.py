@@ -103,8 +103,8 @@ def test_geometric_model_ignores_row_order(tmp_path, geometric):
 def test_backlash_follows_row_order(tmp_path, backlash):
     ctx = load_context(backlash)
     robot = load_calibrated(ctx)
-    assert robot.backlash
-    b = robot.theta[ctx.model.backlash_slice]
+    assert "backlash" in robot.terms
+    b = robot.theta[ctx.model.term_slice("backlash")]
     assert np.all(b > 2e-4)  # the true half play is 0.5..1.5 mrad on every joint
     q0 = random_poses(ctx, 1, seed=3)[0]
     Q = np.array([q0, q0 + 0.1, q0, q0 - 0.1, q0])  # q0 first unknown side, then from above, from below

@@ -27,6 +27,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from ..sim_settings import TruthSettings
+
+TRUTH = TruthSettings()  # the simulated robot's error defaults
+
 PROTOCOL = 1
 
 
@@ -150,11 +154,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--noise", type=float, default=None)
     ap.add_argument("--dropouts", type=float, default=0.0)
     ap.add_argument("--outliers", type=float, default=0.0)
-    ap.add_argument("--compliance", type=float, default=0.0)
-    ap.add_argument("--backlash", type=float, default=0.0)
-    ap.add_argument("--placement-error", type=float, default=1.0e-3)
-    ap.add_argument("--rotation-error", type=float, default=1.5e-3)
-    ap.add_argument("--marker-error", type=float, default=0.5e-3)
+    ap.add_argument("--compliance", type=float, default=TRUTH.compliance)
+    ap.add_argument("--backlash", type=float, default=TRUTH.backlash)
+    ap.add_argument("--placement-error", type=float, default=TRUTH.placement_translation)
+    ap.add_argument("--rotation-error", type=float, default=TRUTH.placement_rotation)
+    ap.add_argument("--marker-error", type=float, default=TRUTH.marker)
     ap.add_argument("--delay", type=float, default=0.0, help="seconds per move_to")
     ap.add_argument("--faults", default="", help="injected failures, e.g. c003=unreachable,c005=hang:3")
     args = ap.parse_args(argv)

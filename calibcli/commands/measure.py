@@ -8,6 +8,9 @@ from typing import Optional
 import typer
 
 from ..console import print_table, stage_command
+from ..sim_settings import TruthSettings
+
+TRUTH = TruthSettings()  # the simulated robot's error defaults
 
 SIM = "Simulated robot (--driver sim)"
 FILES = "Files (--driver csv / rosbag)"
@@ -27,11 +30,11 @@ def command(
     noise: Optional[float] = typer.Option(None, help="Tracker noise [m] per axis (default: cell's tracker.noise).", rich_help_panel=SIM),
     dropouts: float = typer.Option(0.0, help="Probability that a marker is not seen.", rich_help_panel=SIM),
     outliers: float = typer.Option(0.0, help="Probability of a 5-20 mm tracker glitch per marker.", rich_help_panel=SIM),
-    compliance: float = typer.Option(0.0, help="Typical joint compliance [rad/(N m)] of the true robot.", rich_help_panel=SIM),
-    backlash: float = typer.Option(0.0, help="Typical joint half play [rad] of the true robot.", rich_help_panel=SIM),
-    placement_error: float = typer.Option(1.0e-3, help="1-sigma translation error per joint placement [m].", rich_help_panel=SIM),
-    rotation_error: float = typer.Option(1.5e-3, help="1-sigma rotation error per joint placement [rad].", rich_help_panel=SIM),
-    marker_error: float = typer.Option(0.5e-3, help="1-sigma error of each marker point [m].", rich_help_panel=SIM),
+    compliance: float = typer.Option(TRUTH.compliance, help="Typical joint compliance [rad/(N m)] of the true robot.", rich_help_panel=SIM),
+    backlash: float = typer.Option(TRUTH.backlash, help="Typical joint half play [rad] of the true robot.", rich_help_panel=SIM),
+    placement_error: float = typer.Option(TRUTH.placement_translation, help="1-sigma translation error per joint placement [m].", rich_help_panel=SIM),
+    rotation_error: float = typer.Option(TRUTH.placement_rotation, help="1-sigma rotation error per joint placement [rad].", rich_help_panel=SIM),
+    marker_error: float = typer.Option(TRUTH.marker, help="1-sigma error of each marker point [m].", rich_help_panel=SIM),
     delay: float = typer.Option(0.0, help="Seconds to wait per pose (rehearse a campaign's timing).", rich_help_panel=SIM),
     file: Optional[Path] = typer.Option(None, "--file", help="CSV file to import.", rich_help_panel=FILES),
     map_file: Optional[Path] = typer.Option(None, "--map", help="Column map YAML for --driver csv.", rich_help_panel=FILES),

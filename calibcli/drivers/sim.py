@@ -22,14 +22,7 @@ class SimDriver(Driver):
     def __init__(self, ctx, set_name, options: dict[str, Any]):
         super().__init__(ctx, set_name, options)
         o = options
-        self.settings = TruthSettings(
-            seed=int(o.get("seed", 0)),
-            placement_translation=float(o.get("placement_error", 1.0e-3)),
-            placement_rotation=float(o.get("rotation_error", 1.5e-3)),
-            marker=float(o.get("marker_error", 0.5e-3)),
-            compliance=float(o.get("compliance", 0.0)),
-            backlash=float(o.get("backlash", 0.0)),
-        )
+        self.settings = TruthSettings.from_options(o)
         self.noise = float(o["noise"]) if o.get("noise") is not None else ctx.cell.tracker_noise
         self.dropouts = float(o.get("dropouts", 0.0))
         self.outliers = float(o.get("outliers", 0.0))
