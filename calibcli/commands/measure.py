@@ -9,6 +9,7 @@ import typer
 
 from ..console import print_table, stage_command
 from ..sim_settings import TruthSettings
+from .args import cell_option, run_argument
 
 TRUTH = TruthSettings()  # the simulated robot's error defaults
 
@@ -19,8 +20,8 @@ LIVE = "Live robot (--driver exec)"
 
 @stage_command
 def command(
-    run: Optional[Path] = typer.Argument(None, help="Run folder (made by `calib model`). Default: runs/<cell name>/ with --cell."),
-    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
+    run: Optional[Path] = run_argument("Run folder (made by `calib model`)."),
+    cell: Optional[Path] = cell_option(),
     driver: str = typer.Option("sim", "--driver", "-d", help="sim, csv, rosbag, exec, or a plugin's name."),
     set_name: str = typer.Option("calibration", "--set", help="calibration or verification."),
     poses: Optional[int] = typer.Option(None, help="Random poses inside the joint ranges instead of the selection."),

@@ -9,5 +9,6 @@ class Backlash(PerJointTerm):
     name = "backlash"
     groups = {"backlash": "half play b (q_link = q - b side of approach)"}
     reads = "direction"
+    title = "backlash (half play)"
     axis = "b"
     units = ("rad", "m")

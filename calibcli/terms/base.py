@@ -32,7 +32,12 @@ class JointTerm(ErrorTerm, ABC):
     """An effect on the joint values: q_eff = q + shift(x, q, u), x this term's parameters."""
 
     reads: ClassVar[str | None] = None  # one of INPUTS, or None
+    title: ClassVar[str] = ""  # its column in the report's joint-term table (default: its name)
     in_urdf: ClassVar[bool] = False  # can the calibrated URDF express it?
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        cls.title = cls.__dict__.get("title") or cls.name
 
     @abstractmethod
     def parameters(self, joints: Sequence[str], types: Sequence[str]) -> list[Parameter]:
