@@ -85,7 +85,7 @@ def test_model_yaml_validates_against_its_schema(runner, tmp_path, small_cell):
     jsonschema.Draft202012Validator.check_schema(schema)
     jsonschema.Draft202012Validator(schema).validate(doc)
     validate(doc, "model", tmp_path / "run" / "model.yaml")  # calib's own one-line validator
-    doc["parameters"][0]["group"] = "offset"
+    doc["parameters"][0]["group"] = 3  # groups are open (a registered term brings its own), but strings
     with pytest.raises(CalibError, match="field parameters.0.group"):
         validate(doc, "model", tmp_path / "run" / "model.yaml")
 
