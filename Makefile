@@ -6,6 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 CALIB  := $(BIN)/calib
 STAMP  := $(VENV)/.installed-stamp
+WHEELS := $(VENV)/wheelhouse
 DEMO   := runs/demo-ur10e
 
 .PHONY: install demo test bench clean regression-update all-runs
@@ -15,6 +16,9 @@ install: $(STAMP)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	# calib's dependencies and build tools as wheels: tests/test_wheel.py builds calib's wheel and
+	# installs it into a fresh venv from these, offline
+	$(BIN)/python -m pip download --quiet --disable-pip-version-check -d $(WHEELS) . setuptools wheel
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -9,7 +9,16 @@ from typing import Any
 
 from .errors import CalibError
 
-SCHEMA_DIR = Path(__file__).resolve().parent.parent / "schemas"
+
+def _schema_dir() -> Path:
+    """Where the schemas are: inside the installed package (a wheel or `pip install .` maps the
+    top-level schemas/ to calibcli/schema_files, see setup.py), else the source tree's schemas/."""
+    here = Path(__file__).resolve().parent
+    packaged = here / "schema_files"
+    return packaged if packaged.is_dir() else here.parent / "schemas"
+
+
+SCHEMA_DIR = _schema_dir()
 
 
 @lru_cache(maxsize=None)
