@@ -8,6 +8,10 @@ from typing import Optional
 import typer
 
 from ..console import print_table, stage_command
+from ..sim_settings import TruthSettings
+from .args import cell_option, run_argument
+
+TRUTH = TruthSettings()  # the simulated robot's error defaults
 
 SIM = "Simulated robot (--driver sim)"
 FILES = "Files (--driver csv / rosbag)"
@@ -16,8 +20,8 @@ LIVE = "Live robot (--driver exec)"
 
 @stage_command
 def command(
-    run: Optional[Path] = typer.Argument(None, help="Run folder (made by `calib model`). Default: runs/<cell name>/ with --cell."),
-    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
+    run: Optional[Path] = run_argument("Run folder (made by `calib model`)."),
+    cell: Optional[Path] = cell_option(),
     driver: str = typer.Option("sim", "--driver", "-d", help="sim, csv, rosbag, exec, or a plugin's name."),
     set_name: str = typer.Option("calibration", "--set", help="calibration or verification."),
     poses: Optional[int] = typer.Option(None, help="Random poses inside the joint ranges instead of the selection."),
@@ -27,11 +31,11 @@ def command(
     noise: Optional[float] = typer.Option(None, help="Tracker noise [m] per axis (default: cell's tracker.noise).", rich_help_panel=SIM),
     dropouts: float = typer.Option(0.0, help="Probability that a marker is not seen.", rich_help_panel=SIM),
     outliers: float = typer.Option(0.0, help="Probability of a 5-20 mm tracker glitch per marker.", rich_help_panel=SIM),
-    compliance: float = typer.Option(0.0, help="Typical joint compliance [rad/(N m)] of the true robot.", rich_help_panel=SIM),
-    backlash: float = typer.Option(0.0, help="Typical joint half play [rad] of the true robot.", rich_help_panel=SIM),
-    placement_error: float = typer.Option(1.0e-3, help="1-sigma translation error per joint placement [m].", rich_help_panel=SIM),
-    rotation_error: float = typer.Option(1.5e-3, help="1-sigma rotation error per joint placement [rad].", rich_help_panel=SIM),
-    marker_error: float = typer.Option(0.5e-3, help="1-sigma error of each marker point [m].", rich_help_panel=SIM),
+    compliance: float = typer.Option(TRUTH.compliance, help="Typical joint compliance [rad/(N m)] of the true robot.", rich_help_panel=SIM),
+    backlash: float = typer.Option(TRUTH.backlash, help="Typical joint half play [rad] of the true robot.", rich_help_panel=SIM),
+    placement_error: float = typer.Option(TRUTH.placement_translation, help="1-sigma translation error per joint placement [m].", rich_help_panel=SIM),
+    rotation_error: float = typer.Option(TRUTH.placement_rotation, help="1-sigma rotation error per joint placement [rad].", rich_help_panel=SIM),
+    marker_error: float = typer.Option(TRUTH.marker, help="1-sigma error of each marker point [m].", rich_help_panel=SIM),
     delay: float = typer.Option(0.0, help="Seconds to wait per pose (rehearse a campaign's timing).", rich_help_panel=SIM),
     file: Optional[Path] = typer.Option(None, "--file", help="CSV file to import.", rich_help_panel=FILES),
     map_file: Optional[Path] = typer.Option(None, "--map", help="Column map YAML for --driver csv.", rich_help_panel=FILES),
