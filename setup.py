@@ -1,7 +1,8 @@
 """Packaging beyond pyproject.toml: which packages ship, and the top-level schemas/ as package data.
 
 schemas/ stays at the repository's top level (the JSON Schemas are documentation too) and is
-installed as calibcli/schema_files, where calibcli.schemas finds it in a wheel or `pip install .`.
+installed as calibcli/schema_files (package data in pyproject.toml), where calibcli.schemas finds it
+in a wheel or `pip install .`.
 """
 
 from setuptools import find_packages, setup
@@ -9,5 +10,4 @@ from setuptools import find_packages, setup
 setup(
     packages=find_packages(include=["calibcli", "calibcli.*", "stages", "stages.*"]) + ["calibcli.schema_files"],
     package_dir={"calibcli.schema_files": "schemas"},
-    package_data={"calibcli.schema_files": ["*.json"]},
 )

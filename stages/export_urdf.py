@@ -1,95 +1,28 @@
-"""`calib export-urdf`: the calibrated URDF (corrected joint origins, tracker root, marker links) + corrections.yaml."""
+"""`calib export-urdf`: the identified geometry in the format its consumer reads (calibrated URDF,
+UR or Franka kinematics YAML, xacro properties, ros2_control offsets, static TF) + corrections.yaml."""
 
 from __future__ import annotations
 
 import os
-import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from calibcli.artifacts import atomic_write_text, input_path, sha256_file, write_yaml
+from calibcli.artifacts import input_path, sha256_file, write_yaml
 from calibcli.calibrated import CalibratedRobot, load_calibrated
 from calibcli.errors import CalibError
-from calibcli.run import CALIBRATED_URDF, CORRECTIONS, IDENTIFIED, MODEL, RunContext, load_context
-from calibcli.se3 import exp6, inverse, matrix_to_rpy
-
-TRACKER_LINK = "tracker"
+from calibcli.exports import FORMATS, ExportOptions, Geometry, geometry
+from calibcli.run import CORRECTIONS, IDENTIFIED, MODEL, load_context
+from calibcli.se3 import exp6, matrix_to_rpy
 
 
 @dataclass(frozen=True)
 class ExportResult:
-    urdf: Path
+    path: Path  # the exported file
     corrections: Path
-    doc: dict
-
-
-def _set_origin(joint: ET.Element, T: np.ndarray) -> None:
-    origin = joint.find("origin")
-    if origin is None:
-        origin = ET.SubElement(joint, "origin")
-    origin.set("xyz", " ".join(repr(float(v)) for v in T[:3, 3]))
-    origin.set("rpy", " ".join(repr(float(v)) for v in matrix_to_rpy(T[:3, :3])))
-
-
-def _fixed_joint(name: str, parent: str, child: str, T: np.ndarray) -> ET.Element:
-    j = ET.Element("joint", {"name": name, "type": "fixed"})
-    ET.SubElement(j, "parent", {"link": parent})
-    ET.SubElement(j, "child", {"link": child})
-    _set_origin(j, T)
-    return j
-
-
-def root_to_base(ctx: RunContext) -> tuple[str, np.ndarray]:
-    """The URDF's root link and base_link's pose in it (joints above base_link at zero)."""
-    children = {j.child for j in ctx.urdf.joints.values()}
-    roots = [link for link in ctx.urdf.links if link not in children]
-    if len(roots) != 1:
-        raise CalibError(f"the URDF has {len(roots)} root links ({', '.join(roots)}); it must be one tree",
-                         ctx.urdf.path)
-    T = np.eye(4)
-    if roots[0] != ctx.cell.base_link:
-        for j in ctx.urdf.chain(roots[0], ctx.cell.base_link):
-            T = T @ j.origin
-    return roots[0], T
-
-
-def calibrated_urdf(robot: CalibratedRobot, tracker_root: bool = True) -> str:
-    """The input URDF with corrected origins on the chain, a tracker link and one link per marker.
-
-    With `tracker_root` the tracker is the root (marker positions come out in the tracker frame);
-    otherwise the robot keeps its own root (gravity along its -z, as simulators and MoveIt expect)
-    and the tracker hangs below it.
-    """
-    ctx, model, theta = robot.ctx, robot.model, robot.theta
-    parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
-    root = ET.fromstring(ctx.urdf.text, parser=parser)
-    joints = {j.get("name"): j for j in root.findall("joint")}
-    for k, pl in enumerate(model.placements[1:], start=1):
-        _set_origin(joints[pl.name], pl.origin @ exp6(theta[6 * k: 6 * k + 6]))
-    names = set(ctx.urdf.links) | set(joints)
-    for new in [TRACKER_LINK, f"{TRACKER_LINK}_joint"] + [m for m in model.marker_names] + \
-               [f"{m}_joint" for m in model.marker_names]:
-        if new in names:
-            raise CalibError(f"the URDF already has a link or joint named '{new}'; rename the marker "
-                             "in the cell (markers and the tracker become links of the exported URDF)",
-                             ctx.urdf.path)
-    root_link, T_root_base = root_to_base(ctx)
-    T_tracker_root = model.placements[0].origin @ exp6(theta[:6]) @ inverse(T_root_base)
-    root.append(ET.Comment(" added by calib export-urdf: the tracker frame and the calibrated marker points "))
-    root.append(ET.Element("link", {"name": TRACKER_LINK}))
-    if tracker_root:
-        root.append(_fixed_joint(f"{TRACKER_LINK}_joint", TRACKER_LINK, root_link, T_tracker_root))
-    else:
-        root.append(_fixed_joint(f"{TRACKER_LINK}_joint", root_link, TRACKER_LINK, inverse(T_tracker_root)))
-    for j, m in enumerate(model.marker_names):
-        T = np.eye(4)
-        T[:3, 3] = model.marker_points(theta)[j]
-        root.append(ET.Element("link", {"name": m}))
-        root.append(_fixed_joint(f"{m}_joint", ctx.cell.tool_link, m, T))
-    ET.indent(root, space="  ")
-    return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+    doc: dict  # corrections.yaml's body
+    messages: list[str] = field(default_factory=list)  # what the user should know (printed by the command)
 
 
 def corrections(robot: CalibratedRobot) -> dict:
@@ -122,13 +55,36 @@ def corrections(robot: CalibratedRobot) -> dict:
             "joints": rows, "note": note}
 
 
-def run_export(run: Path, out: Path | None = None, tracker_root: bool = True) -> ExportResult:
-    """Write RUN/calibrated.urdf (or `out`) and RUN/corrections.yaml."""
+def left_out_messages(geo: Geometry, run: Path, fmt: str) -> list[str]:
+    """What a geometric-only export leaves out of the identified model, and what still applies it."""
+    if not geo.left_out:
+        return []
+    from calibcli.terms import joint_term
+
+    what = "; ".join(f"{t}: {next(iter(joint_term(t).groups.values()))}" for t in geo.left_out)
+    return [f"{' and '.join(geo.left_out)} {'were' if len(geo.left_out) > 1 else 'was'} identified ({what}), but "
+            f"the {fmt} export holds the geometric model only: robot descriptions have no place for them.",
+            f"`calib predict {run} --file joints.csv` (and calibcli.api's Run.predict) still apply the full model: "
+            "marker positions and tool poses for joint rows in visiting order, with the joint terms included."]
+
+
+def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, fmt: str = "urdf",
+               tracker_frame: str = "tracker") -> ExportResult:
+    """Write RUN/<the format's file> (or `out`) and RUN/corrections.yaml."""
+    if fmt not in FORMATS:
+        raise CalibError(f"unknown export format '{fmt}'; use one of {', '.join(FORMATS)}", None, "--format")
+    spec = FORMATS[fmt]
     ctx = load_context(run)
     robot = load_calibrated(ctx)
-    urdf_path = out or run / CALIBRATED_URDF
-    atomic_write_text(urdf_path, calibrated_urdf(robot, tracker_root))
-    doc = corrections(robot) | {"urdf": {"path": os.path.relpath(urdf_path, run), "sha256": sha256_file(urdf_path),
-                                         "source": os.path.relpath(input_path(run / MODEL, ctx.doc, "urdf"), run)}}
-    path = write_yaml(run / CORRECTIONS, "calib/corrections", doc, {"model": run / MODEL, "identified": run / IDENTIFIED})
-    return ExportResult(urdf_path, path, doc)
+    geo = geometry(robot)
+    path = out or run / spec.file
+    inputs = {"model": run / MODEL, "identified": run / IDENTIFIED}
+    messages = spec.write(geo, path, inputs, spec.schema, ExportOptions(tracker_root, tracker_frame))
+    messages = messages + left_out_messages(geo, run, fmt)
+    record = {"path": os.path.relpath(path, run), "sha256": sha256_file(path)}
+    if fmt == "urdf":
+        doc = corrections(robot) | {"urdf": record | {"source": os.path.relpath(input_path(run / MODEL, ctx.doc, "urdf"), run)}}
+    else:
+        doc = corrections(robot) | {"export": {"format": fmt} | record}
+    cpath = write_yaml(run / CORRECTIONS, "calib/corrections", doc, inputs)
+    return ExportResult(path, cpath, doc, messages)

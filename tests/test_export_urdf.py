@@ -166,7 +166,8 @@ def test_export_is_deterministic(tmp_path, ur10e):
     other = tmp_path / "again.urdf"
     r = cli("export-urdf", ur10e, "--out", other)
     assert r.exit_code == 0, err_text(r)
-    assert other.read_bytes() == first
+    # the same but for the header's input paths, which are relative to the file
+    assert other.read_bytes().split(b"<robot", 1)[1] == first.split(b"<robot", 1)[1]
     run_export(ur10e)
     assert (ur10e / "calibrated.urdf").read_bytes() == first
 

@@ -1,0 +1,63 @@
+"""`--format ur`: ur_description's kinematics YAML (what ur_calibration writes for UR's ROS drivers).
+
+ur_description's macro (urdf/ur_macro.xacro, read by inc/ur_common.xacro) builds each joint
+shoulder_pan ... wrist_3 with
+    <origin xyz="${<key>_x} ${<key>_y} ${<key>_z}" rpy="${<key>_roll} ${<key>_pitch} ${<key>_yaw}"/>
+    <axis xyz="0 0 1"/>
+for key = shoulder, upper_arm, forearm, wrist_1, wrist_2, wrist_3, taken from this file's
+`kinematics:` section. rpy is URDF's: R = Rz(yaw) Ry(pitch) Rx(roll) (fixed axes x, y, z), not
+Eigen's intrinsic XYZ angles. The calibrated joint offsets are folded into these origins, so the
+robot's raw joint angles give the calibrated pose (nothing goes into <calibration rising>).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+from .geometry import ExportOptions, Geometry, number, xyz_rpy
+from .vendor import find_joints, tool_correction_notes, vendor_chain
+
+KEYS = ["shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3"]
+JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+          "wrist_3_joint"]
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+HASH_POLICY = [
+    "hash: UR's driver compares it with the checksum of the calibration stored in the robot's controller",
+    "and, as they differ, logs at every start: \"The calibration parameters of the connected robot don't",
+    "match the ones from the given kinematics config file ...\". That is expected: this file is calib's",
+    "measurement of the arm, not the controller's factory calibration, so no hash calib could write",
+    "would match. TF, MoveIt and everything reading robot_description use calib's geometry; the",
+    "controller's own motions (movel, its TCP pose) still use its factory model. Do not paste the",
+    "robot's hash here to silence the message: the check would then claim the two models agree.",
+]
+
+
+def kinematics(geo: Geometry) -> tuple[dict, list[str]]:
+    """The `kinematics:` section (six origins and the hash) and notes on what it cannot hold."""
+    names = find_joints(geo, JOINTS, "ur_description")
+    vc = vendor_chain(geo, KEYS, names, set(), "ur_description")
+    section: dict = {}
+    for key, joint, T in vc.entries:
+        xyz, rpy = xyz_rpy(T, joint.nominal_rpy)
+        section[key] = dict(zip(AXES, [float(number(v)) for v in (*xyz, *rpy)]))
+    digest = hashlib.sha256(repr(sorted(section.items())).encode()).hexdigest()[:16]
+    section["hash"] = f"calib_export_{digest}"
+    return section, tool_correction_notes(vc, geo, "ur_description")
+
+
+def write(geo: Geometry, out: Path, inputs: dict[str, Path], schema: str, opts: ExportOptions) -> list[str]:
+    from .files import write_yaml_export
+
+    section, extra = kinematics(geo)
+    notes = [
+        "ur_description kinematics (the six joint origins shoulder_pan_joint ... wrist_3_joint, in metres",
+        f"and radians), from calib's identified model, relative to {geo.base_link}. Use it as",
+        "  ros2 launch ur_robot_driver ur_control.launch.py ... kinematics_params_file:=<this file>",
+        "  (ROS 1: roslaunch ur_robot_driver <robot>_bringup.launch kinematics_config:=<this file>)",
+        "rpy is URDF's: R = Rz(yaw) Ry(pitch) Rx(roll). Joint offsets are folded into the origins.",
+        *HASH_POLICY, *extra]
+    write_yaml_export(out, schema, inputs, notes, {"kinematics": section})
+    return [f"hash {section['hash']}: UR's driver will log that it does not match the robot's calibration; "
+            "expected (the file's header says why)", *extra]
