@@ -204,12 +204,15 @@ class ExecDriver(Driver):
 
     name = "exec"
     follows_plan = True
+    #: the cell.yaml section under `measure` holding the settings (a subclass may use its own)
+    section = "exec"
 
     def __init__(self, ctx, set_name, options: dict[str, Any]):
         super().__init__(ctx, set_name, options)
-        cfg = (ctx.cell.raw.get("measure") or {}).get("exec") or {}
+        cfg = (ctx.cell.raw.get("measure") or {}).get(self.section) or {}
         if not isinstance(cfg, dict):
-            raise CalibError("measure.exec must be a mapping of settings", ctx.cell.path, "field measure.exec")
+            raise CalibError(f"measure.{self.section} must be a mapping of settings", ctx.cell.path,
+                             f"field measure.{self.section}")
         self.command = options.get("command") or cfg.get("command")
         if not self.command:
             raise CalibError('--driver exec needs --command "CMD" (or measure.exec.command in cell.yaml): '
@@ -221,7 +224,7 @@ class ExecDriver(Driver):
                 self.settings[key] = float(value)
             except (TypeError, ValueError):
                 raise CalibError(f"{key} must be a number, got {value!r}", ctx.cell.path,
-                                 f"field measure.exec.{key}") from None
+                                 f"field measure.{self.section}.{key}") from None
         self.joints = list(ctx.model.joint_names)
         self.markers = list(ctx.model.marker_names)
         self.proc: BridgeProcess | None = None
@@ -252,7 +255,7 @@ class ExecDriver(Driver):
         logp.parent.mkdir(parents=True, exist_ok=True)
         self.proc = BridgeProcess(self.argv(), env, logp)
         a = self.proc.call("hello", self.settings["start_timeout"], protocol=PROTOCOL, joints=self.joints,
-                           markers=self.markers, set=self.set_name)
+                           markers=self.markers, set=self.set_name, **self.hello_fields())
         if a is None:
             raise CalibError(f"the bridge `{self.proc.shown}` did not answer hello within "
                              f"{self.settings['start_timeout']:g} s (see {logp})")
@@ -260,6 +263,10 @@ class ExecDriver(Driver):
             raise CalibError(f"the bridge `{self.proc.shown}` refused hello: {a.get('error')} {a.get('message', '')}")
         self.hello = {k: v for k, v in a.items() if k not in ("id", "ok")}
         return self.proc
+
+    def hello_fields(self) -> dict[str, Any]:
+        """Extra fields of the hello request (a subclass sends its bridge's settings)."""
+        return {}
 
     def meta(self) -> dict[str, Any]:
         """Command, time-outs and what the bridge said about itself."""
