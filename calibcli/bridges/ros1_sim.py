@@ -20,6 +20,7 @@ import threading
 import time
 from typing import Any
 
+TRUTH = "/sim_arm/true_joints"
 ROS_PATHS = ("/usr/lib/python3/dist-packages", *sorted(glob.glob("/opt/ros/*/lib/python3*/dist-packages")))
 
 
@@ -98,9 +99,9 @@ class Arm:
         from sensor_msgs.msg import JointState
         from trajectory_msgs.msg import JointTrajectory
 
-        rospy.init_node("sim_arm", disable_signals=True)
+        rospy.init_node("sim_arm", anonymous=True, disable_signals=True)
         pub = rospy.Publisher(self.args.joint_states, JointState, queue_size=50)
-        truth = rospy.Publisher("/sim_arm/true_joints", JointState, queue_size=50)
+        truth = rospy.Publisher(self.args.truth, JointState, queue_size=50)
         rospy.Subscriber(self.args.command, JointTrajectory, self.on_trajectory, queue_size=10)
         rng = self.np.random.default_rng(self.args.seed + 1000)
         rate = rospy.Rate(self.args.rate)
@@ -156,8 +157,8 @@ class Mocap:
         from visualization_msgs.msg import Marker, MarkerArray
 
         np, a = self.np, self.args
-        rospy.init_node("sim_mocap", disable_signals=True)
-        rospy.Subscriber("/sim_arm/true_joints", JointState, self.on_joints, queue_size=10)
+        rospy.init_node("sim_mocap", anonymous=True, disable_signals=True)
+        rospy.Subscriber(a.truth, JointState, self.on_joints, queue_size=10)
         if a.publish == "points":
             pubs = [rospy.Publisher(f"{a.prefix}/{m}", PointStamped, queue_size=50) for m in self.names]
         elif a.publish == "array":
@@ -244,12 +245,14 @@ def main(argv: list[str] | None = None) -> int:
     arm.add_argument("--stop", default="", help="hard stops JOINT=MAX,...: the joint goes no higher (never arrives)")
     arm.add_argument("--hide", default="", help="joints left out of the JointState messages (bad input rehearsal)")
     arm.add_argument("--seed", type=int, default=0)
+    arm.add_argument("--truth", default=TRUTH, help="topic of the arm's true joints (what the mocap node sees)")
     moc = sub.add_parser("mocap", help="the simulated motion capture (markers of the true robot)")
     moc.add_argument("run")
     moc.add_argument("--publish", choices=("points", "array", "body"), default="points",
                      help="PointStamped per marker (PREFIX/<marker>), MarkerArray (PREFIX/markers) or PoseStamped "
                           "of the tool (PREFIX/tool/pose)")
     moc.add_argument("--prefix", default="/mocap")
+    moc.add_argument("--truth", default=TRUTH, help="topic of the arm's true joints")
     moc.add_argument("--rate", type=float, default=50.0, help="[Hz] frame rate")
     moc.add_argument("--seed", type=int, default=0, help="the true robot's seed (as --driver sim)")
     moc.add_argument("--noise", type=float, default=None, help="[m] per axis per sample (default: cell's tracker.noise)")

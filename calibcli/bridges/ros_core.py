@@ -183,6 +183,7 @@ class BridgeCore:
         self.markers: Optional[MarkerBuffer] = None
         self.window_cache: Optional[Tuple[str, Dict[str, Any]]] = None
         self.pose = ""
+        self.next_alive_check = -math.inf
 
     # -- helpers -----------------------------------------------------------------------------------
 
@@ -190,9 +191,12 @@ class BridgeCore:
         time.sleep(self.poll)
 
     def _check_alive(self) -> None:
-        why = self.link.alive()
-        if why:
-            raise Fatal(why)
+        """Fatal when the master is gone (asked at most every 0.5 s) or the joint states fell silent."""
+        if time.monotonic() >= self.next_alive_check:
+            self.next_alive_check = time.monotonic() + 0.5
+            why = self.link.alive()
+            if why:
+                raise Fatal(why)
         assert self.joints is not None and self.s is not None
         quiet = time.monotonic() - self.joints.last_message
         if quiet > self.s.silence_timeout:

@@ -74,7 +74,7 @@ class TrackerTopics:
         if not ids:
             self.ids = {str(i): m for i, m in enumerate(self.names)}
             return
-        for key, m in ids.items():
+        for m in ids.values():
             self._known(m, f"{self.where}.marker_array.ids")
         self.ids = {str(k): str(v) for k, v in ids.items()}
 
