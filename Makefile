@@ -8,7 +8,7 @@ CALIB  := $(BIN)/calib
 STAMP  := $(VENV)/.installed-stamp
 DEMO   := runs/demo-ur10e
 
-.PHONY: install demo test bench clean regression-update all-runs
+.PHONY: install demo test bench clean regression-update all-runs system-deps
 
 install: $(STAMP)
 
@@ -29,8 +29,22 @@ demo: $(STAMP)
 	$(CALIB) export-urdf $(DEMO)
 
 test: $(STAMP)
+	@command -v rosmaster >/dev/null && command -v chromium >/dev/null || echo "note: ROS 1 or Chromium is \
+	not installed, so their integration tests are skipped (they fail under CI=true): \
+	run 'make system-deps' (root, Debian) to install them"
 	$(BIN)/python -m ruff check calibcli stages tests bench
 	$(BIN)/python -m pytest
+
+# Debian packages of the integration tests: a real ROS 1 graph (rosmaster, rospy nodes, rosbag record,
+# rostopic) under /usr/bin/python3, and headless Chromium for the report page. CI runs it before `make test`.
+ROS1_DEBS := python3-rospy python3-rosmaster python3-rosbag python3-rostopic python3-sensor-msgs \
+	python3-geometry-msgs python3-trajectory-msgs python3-visualization-msgs python3-tf2-msgs python3-actionlib
+BROWSER_DEBS := chromium chromium-driver
+SUDO := $(if $(filter 0,$(shell id -u)),,sudo)
+
+system-deps:
+	$(SUDO) apt-get update -qq
+	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $(ROS1_DEBS) $(BROWSER_DEBS)
 
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py

@@ -176,22 +176,15 @@ def test_cli_report_and_verify_write_the_page(full_run: Path, tmp_path: Path) ->
 
 
 def _chromium() -> str:
+    """Debian's chromium (`make system-deps`); missing: skip, or fail under CI=true, where it must run."""
     for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
         path = shutil.which(name)
         if path:
             return path
-    if os.name != "posix" or os.geteuid() != 0 or not shutil.which("apt-get"):
-        pytest.skip("chromium is not installed and cannot be installed here (needs root and apt-get)")
-    env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
-    try:
-        r = subprocess.run(["apt-get", "install", "-y", "chromium"], env=env, capture_output=True, text=True,
-                           timeout=600)
-    except (subprocess.TimeoutExpired, OSError) as exc:
-        pytest.skip(f"installing chromium failed: {exc}")
-    path = shutil.which("chromium")
-    if r.returncode != 0 or path is None:
-        pytest.skip(f"`apt-get install -y chromium` failed: {(r.stderr or r.stdout).strip()[-300:]}")
-    return path
+    why = "chromium is not installed: run `make system-deps` (Debian's chromium and chromium-driver)"
+    if os.environ.get("CI") == "true":
+        pytest.fail(why)
+    pytest.skip(why)
 
 
 @pytest.fixture(scope="session")
