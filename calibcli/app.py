@@ -38,6 +38,7 @@ def _main(version: bool = typer.Option(False, "--version", callback=_version, is
 # One subcommand per stage, in pipeline order; the command modules import their heavy dependencies
 # inside the command functions, so these imports keep `calib --help` fast.
 from .commands import (  # noqa: E402 - after the BLAS settings above
+    compare,
     export_urdf,
     identify,
     measure,
@@ -58,6 +59,7 @@ app.command("verify")(verify.command)
 app.command("export-urdf")(export_urdf.command)
 app.command("predict")(predict.command)
 app.command("report")(report.command)
+app.command("compare")(compare.command)
 
 
 def main() -> None:

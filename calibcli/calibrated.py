@@ -38,6 +38,30 @@ class CalibratedRobot:
         """Predicted tool_link poses in the tracker frame, (N, 4, 4)."""
         return self.model.tool_frames(self.theta, Q, self.inputs(Q, direction))
 
+    def predict(self, Q: np.ndarray, direction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Marker positions (N, M, 3) and tool_link poses (N, 4, 4), tracker frame, full model.
+
+        Without `direction` the rows are taken in visiting order: each joint's approach side is the
+        sign of its last motion (what a backlash term needs), as `calib predict` does.
+        """
+        Q = np.atleast_2d(np.asarray(Q, float))
+        if direction is None:
+            direction = visiting_directions(Q)
+        T = self.tool_frames(Q, direction)  # once: the markers ride on these frames
+        return self.model.points_at(self.theta, T), T
+
+
+def visiting_directions(Q: np.ndarray) -> np.ndarray:
+    """Approach side of every joint for rows visited in order (0 while unknown)."""
+    from .measurements import approach_directions
+
+    D = np.zeros_like(Q)
+    prev, prev_d = None, None
+    for i, q in enumerate(Q):
+        D[i] = approach_directions(prev, prev_d, q)
+        prev, prev_d = q, D[i]
+    return D
+
 
 def load_calibrated(ctx: RunContext, path: Path | None = None) -> CalibratedRobot:
     path = path or ctx.run / IDENTIFIED

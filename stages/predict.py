@@ -11,7 +11,6 @@ from calibcli.artifacts import write_csv
 from calibcli.calibrated import load_calibrated
 from calibcli.drivers.csvfile import check_joint_values
 from calibcli.errors import CalibError
-from calibcli.measurements import approach_directions
 from calibcli.run import IDENTIFIED, MODEL, PREDICTIONS, load_context
 
 
@@ -57,13 +56,7 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
         raise CalibError(f"'{frame[cols[k]].iloc[i]}' is not a number", joints_file, f"row {i + 2}, column {cols[k]}")
     rows = [str(i + 2) for i in range(len(Q))]
     check_joint_values(Q, ctx, joints_file, rows, cols)
-    D = np.zeros_like(Q)
-    prev, prev_d = None, None
-    for i, q in enumerate(Q):  # rows in visiting order give the approach side of every joint
-        D[i] = approach_directions(prev, prev_d, q)
-        prev, prev_d = q, D[i]
-    T = robot.tool_frames(Q, D)  # once: the markers ride on these frames
-    P = robot.model.points_at(robot.theta, T)
+    P, T = robot.predict(Q)  # rows in visiting order give the approach side of every joint
     out_frame = pd.DataFrame({"pose": frame["pose"].astype(str) if "pose" in frame.columns else
                               [f"p{i + 1:04d}" for i in range(len(Q))]})
     for j, m in enumerate(ctx.model.marker_names):
