@@ -1,169 +1,176 @@
-"""Example bridge for a ROS 2 robot driven by MoveIt (needs a ROS 2 installation with rclpy).
+"""The ROS 2 bridge: calib's JSON-lines protocol over rclpy, with the same core as the ROS 1 bridge.
 
     source /opt/ros/humble/setup.bash
-    calib measure RUN --driver exec --command \\
-      "python3 -m calibcli.bridges.ros2_moveit_bridge --group arm --markers m1=/tracker/m1,m2=/tracker/m2"
+    calib measure RUN --driver ros        # with measure.ros.middleware: ros2 in cell.yaml
 
-move_to sends a MoveGroup action goal (joint constraints) to move_group; wait_settled waits until
-/joint_states stays still; read_joints averages /joint_states; read_markers averages each
-marker's geometry_msgs/PointStamped topic over --window seconds and reports its spread.
-Adapt it to your cell (a MarkerArray, a rigid body, a vendor SDK instead of MoveIt ...): the
-protocol on stdin/stdout is all calib sees. Logs go to stderr; stdout carries answers only.
-calib never imports this module; it is started as a separate process.
+The robot is commanded by a trajectory_msgs/JointTrajectory topic (`command`), a
+control_msgs/FollowJointTrajectory action (`action`), or MoveIt's move_group (`moveit: {group: arm,
+action: /move_action, velocity: 0.2}`: joint-constraint goals, planning errors -> unreachable).
+Settling, windows, markers and statuses are ros_core's and ros_tracker's (tested without ROS); only
+this rclpy layer is not exercised in calib's CI (ROS 2 does not install on its machines).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import math
+import os
 import sys
 import threading
 import time
-from collections import deque
-from typing import Any
+from typing import Any, Dict, List, Optional, Tuple
 
-PROTOCOL = 1
+try:
+    from .ros_core import BridgeCore, Link, serve
+    from .ros_tracker import plain_type
+except ImportError:  # run as a script: this folder is sys.path[0]
+    from ros_core import BridgeCore, Link, serve  # type: ignore[no-redef]
+    from ros_tracker import plain_type  # type: ignore[no-redef]
+
+NAME = "ros2_bridge"
 
 
-def log(*parts: Any) -> None:
-    """A line on stderr (calib keeps it in RUN/measurements/<set>.bridge.log)."""
-    print("ros2_bridge:", *parts, file=sys.stderr, flush=True)
+class Ros2Link(Link):
+    """An rclpy node spun in a thread: subscriptions into the core's buffers, and the robot command."""
 
-
-class RosBridge:
-    """An rclpy node: a MoveGroup action client, a joint-state buffer, one buffer per marker topic."""
-
-    def __init__(self, args: argparse.Namespace):
+    def __init__(self) -> None:
         import rclpy
-        from geometry_msgs.msg import PointStamped
-        from moveit_msgs.action import MoveGroup
-        from rclpy.action import ActionClient
         from rclpy.executors import MultiThreadedExecutor
         from rclpy.node import Node
-        from sensor_msgs.msg import JointState
 
         rclpy.init()
-        self.args = args
         self.node = Node("calib_bridge")
-        self.lock = threading.Lock()
-        self.joint_buf: deque[tuple[float, dict[str, float]]] = deque(maxlen=5000)
-        self.marker_topics = dict(item.split("=", 1) for item in args.markers.split(",") if item)
-        self.marker_buf: dict[str, deque[tuple[float, tuple[float, float, float]]]] = {
-            m: deque(maxlen=5000) for m in self.marker_topics}
-        self.joint_names: list[str] = []
-        self.node.create_subscription(JointState, args.joint_states, self._on_joints, 50)
-        for name, topic in self.marker_topics.items():
-            self.node.create_subscription(PointStamped, topic, lambda msg, n=name: self._on_marker(n, msg), 50)
-        self.move_group = ActionClient(self.node, MoveGroup, args.action)
         self.executor = MultiThreadedExecutor()
         self.executor.add_node(self.node)
         threading.Thread(target=self.executor.spin, daemon=True).start()
+        self.pub: Any = None
+        self.client: Any = None
+        self.kind = ""
+        self.box: Dict[str, Any] = {}
+        self.moveit: Dict[str, Any] = {}
 
-    def now(self) -> float:
-        return self.node.get_clock().now().nanoseconds * 1e-9
+    def _graph(self) -> Dict[str, str]:
+        return {t: plain_type(types[0]) for t, types in self.node.get_topic_names_and_types() if types}
 
-    def _on_joints(self, msg: Any) -> None:
-        with self.lock:
-            self.joint_buf.append((self.now(), dict(zip(msg.name, msg.position))))
+    def check_graph(self, core: BridgeCore) -> Optional[str]:
+        s = core.s
+        assert s is not None
+        wanted = {s.text["joint_states"]: "joint states"}
+        wanted.update(s.tracker.roles)
+        deadline = time.monotonic() + s.topic_timeout
+        graph = self._graph()
+        while any(t not in graph for t in wanted) and time.monotonic() < deadline:
+            time.sleep(0.1)
+            graph = self._graph()
+        listing = ", ".join(f"{t} ({ty})" for t, ty in sorted(graph.items())) or "none"
+        for topic, role in wanted.items():
+            if topic not in graph:
+                return f"no topic {topic} ({role}, measure.ros in the cell) in the ROS 2 graph; topics: {listing}"
+        js = s.text["joint_states"]
+        if graph[js] != "sensor_msgs/JointState":
+            return f"topic {js} carries {graph[js]}, not sensor_msgs/JointState"
+        for topic in s.tracker.roles:
+            why = s.tracker.check_type(topic, graph[topic])
+            if why:
+                return why
+        why = self._connect(core, deadline)
+        if why:
+            return why
+        from rosidl_runtime_py.utilities import get_message
+        from sensor_msgs.msg import JointState
 
-    def _on_marker(self, name: str, msg: Any) -> None:
-        p = msg.point
-        with self.lock:
-            self.marker_buf[name].append((self.now(), (p.x, p.y, p.z)))
+        joints, markers = core.joints, core.markers
+        assert joints is not None and markers is not None
+        self.node.create_subscription(JointState, js, lambda m: joints.add(list(m.name), list(m.position)), 200)
+        for topic in s.tracker.roles:
+            cls = get_message(graph[topic].replace("/", "/msg/"))
+            self.node.create_subscription(cls, topic, lambda m, t=topic, ty=graph[topic]: markers.add(t, ty, m), 200)
+        return None
 
-    def _joint_samples(self, since: float) -> list[dict[str, float]]:
-        with self.lock:
-            return [q for t, q in self.joint_buf if t >= since]
+    def _connect(self, core: BridgeCore, deadline: float) -> Optional[str]:
+        from rclpy.action import ActionClient
 
-    def move_to(self, q: dict[str, float], timeout: float) -> dict[str, Any]:
-        """Plan and execute a joint-space motion with MoveIt; error 'unreachable' if it cannot."""
+        s = core.s
+        assert s is not None
+        wait = max(0.1, deadline - time.monotonic())
+        if s.raw.get("moveit"):
+            from moveit_msgs.action import MoveGroup
+
+            self.moveit = dict(s.raw["moveit"]) if isinstance(s.raw["moveit"], dict) else {}
+            self.kind, name = "moveit", str(self.moveit.get("action", "/move_action"))
+            self.client = ActionClient(self.node, MoveGroup, name)
+        elif s.text["action"]:
+            from control_msgs.action import FollowJointTrajectory
+
+            self.kind, name = "action", s.text["action"]
+            self.client = ActionClient(self.node, FollowJointTrajectory, name)
+        else:
+            from trajectory_msgs.msg import JointTrajectory
+
+            self.kind, name = "topic", s.text["command"]
+            self.pub = self.node.create_publisher(JointTrajectory, name, 10)
+            while self.pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+                time.sleep(0.05)
+            if self.pub.get_subscription_count() == 0:
+                return f"no node subscribes to {name} (the JointTrajectory command, measure.ros.command)"
+            return None
+        if not self.client.wait_for_server(timeout_sec=wait):
+            return f"no action server {name} in the ROS 2 graph"
+        return None
+
+    def send(self, names: List[str], positions: List[float], duration: float) -> None:
+        from builtin_interfaces.msg import Duration
+        from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+        self.box = {}
+        if self.kind == "moveit":
+            self._send_moveit(names, positions)
+            return
+        traj = JointTrajectory(joint_names=list(names))
+        sec = int(duration)
+        traj.points = [JointTrajectoryPoint(positions=list(positions), velocities=[0.0] * len(positions),
+                                            time_from_start=Duration(sec=sec, nanosec=int((duration - sec) * 1e9)))]
+        if self.kind == "topic":
+            self.pub.publish(traj)
+            return
+        from control_msgs.action import FollowJointTrajectory
+
+        goal = FollowJointTrajectory.Goal(trajectory=traj)
+        self.client.send_goal_async(goal).add_done_callback(self._on_goal)
+
+    def _send_moveit(self, names: List[str], positions: List[float]) -> None:
         from moveit_msgs.action import MoveGroup
-        from moveit_msgs.msg import Constraints, JointConstraint, MoveItErrorCodes
+        from moveit_msgs.msg import Constraints, JointConstraint
 
-        if not self.move_group.wait_for_server(timeout_sec=min(timeout, 10.0)):
-            return {"ok": False, "error": "timeout", "message": f"no action server {self.args.action}"}
         goal = MoveGroup.Goal()
         req = goal.request
-        req.group_name = self.args.group
+        req.group_name = str(self.moveit.get("group", "arm"))
         req.num_planning_attempts = 5
         req.allowed_planning_time = 5.0
-        req.max_velocity_scaling_factor = self.args.velocity
-        req.max_acceleration_scaling_factor = self.args.velocity
+        req.max_velocity_scaling_factor = req.max_acceleration_scaling_factor = float(self.moveit.get("velocity", 0.2))
         c = Constraints()
-        for name, value in q.items():
-            jc = JointConstraint()
-            jc.joint_name, jc.position = name, float(value)
-            jc.tolerance_above = jc.tolerance_below = 1e-4
-            jc.weight = 1.0
-            c.joint_constraints.append(jc)
+        for name, value in zip(names, positions):
+            c.joint_constraints.append(JointConstraint(joint_name=name, position=float(value), tolerance_above=1e-4,
+                                                       tolerance_below=1e-4, weight=1.0))
         req.goal_constraints.append(c)
         goal.planning_options.plan_only = False
-        done = threading.Event()
-        box: dict[str, Any] = {}
+        self.client.send_goal_async(goal).add_done_callback(self._on_goal)
 
-        def on_goal(fut: Any) -> None:
-            handle = fut.result()
-            if not handle.accepted:
-                box["code"] = "rejected"
-                done.set()
-                return
-            handle.get_result_async().add_done_callback(lambda r: (box.update(code=r.result().result.error_code.val),
-                                                                   done.set()))
+    def _on_goal(self, fut: Any) -> None:
+        handle = fut.result()
+        if not handle.accepted:
+            self.box["refused"] = ("unreachable", f"the {self.kind} goal was rejected")
+            return
+        handle.get_result_async().add_done_callback(self._on_result)
 
-        self.move_group.send_goal_async(goal).add_done_callback(on_goal)
-        if not done.wait(timeout):
-            return {"ok": False, "error": "timeout", "message": f"motion not finished within {timeout} s"}
-        code = box.get("code")
-        if code == MoveItErrorCodes.SUCCESS:
-            return {"ok": True}
-        if code in (MoveItErrorCodes.PLANNING_FAILED, MoveItErrorCodes.NO_IK_SOLUTION,
-                    MoveItErrorCodes.GOAL_IN_COLLISION, MoveItErrorCodes.INVALID_GOAL_CONSTRAINTS, "rejected"):
-            return {"ok": False, "error": "unreachable", "message": f"MoveIt error code {code}"}
-        if code == MoveItErrorCodes.TIMED_OUT:
-            return {"ok": False, "error": "timeout", "message": "MoveIt timed out"}
-        return {"ok": False, "error": "failed", "message": f"MoveIt error code {code}"}
+    def _on_result(self, fut: Any) -> None:
+        res = fut.result().result
+        code = res.error_code.val if self.kind == "moveit" else res.error_code
+        if self.kind == "moveit" and code != 1:  # MoveItErrorCodes.SUCCESS
+            self.box["refused"] = ("unreachable", f"MoveIt error code {code}")
+        elif self.kind == "action" and code != 0:  # FollowJointTrajectory SUCCESSFUL
+            self.box["refused"] = ("unreachable", f"FollowJointTrajectory error_code {code} {res.error_string}")
 
-    def wait_settled(self, timeout: float) -> dict[str, Any]:
-        """Wait until every joint stays within --still for --settle seconds."""
-        t_end = time.monotonic() + timeout
-        while time.monotonic() < t_end:
-            samples = self._joint_samples(self.now() - self.args.settle)
-            if len(samples) >= 3:
-                names = samples[-1].keys()
-                spread = max(max(s.get(n, 0.0) for s in samples) - min(s.get(n, 0.0) for s in samples)
-                             for n in names)
-                if spread <= self.args.still:
-                    time.sleep(self.args.dwell)
-                    return {"ok": True}
-            time.sleep(0.05)
-        return {"ok": False, "error": "timeout", "message": f"joints still moving after {timeout} s"}
-
-    def read_joints(self) -> dict[str, Any]:
-        """Mean joint values over the last --window seconds."""
-        samples = self._joint_samples(self.now() - self.args.window)
-        if not samples:
-            return {"ok": False, "error": "timeout", "message": f"no message on {self.args.joint_states}"}
-        names = samples[-1].keys()
-        return {"ok": True, "q": {n: sum(s[n] for s in samples if n in s) / sum(1 for s in samples if n in s)
-                                  for n in names}, "time": self.now()}
-
-    def read_markers(self) -> dict[str, Any]:
-        """Each marker averaged over --window seconds after the call (null when never seen)."""
-        t0 = self.now()
-        time.sleep(self.args.window)
-        markers: dict[str, Any] = {}
-        std: dict[str, Any] = {}
-        for name, buf in self.marker_buf.items():
-            with self.lock:
-                pts = [p for t, p in buf if t >= t0]
-            if len(pts) < 3:
-                markers[name], std[name] = None, None
-                continue
-            mean = [sum(p[i] for p in pts) / len(pts) for i in range(3)]
-            var = sum((p[i] - mean[i]) ** 2 for p in pts for i in range(3)) / (3 * len(pts))
-            markers[name], std[name] = mean, math.sqrt(var)
-        return {"ok": True, "markers": markers, "std": std, "time": self.now()}
+    def refused(self) -> Optional[Tuple[str, str]]:
+        return self.box.get("refused")
 
     def close(self) -> None:
         import rclpy
@@ -173,51 +180,19 @@ class RosBridge:
         rclpy.shutdown()
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Serve calib's requests from stdin until it closes or a shutdown request comes."""
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--group", default="arm", help="MoveIt planning group")
-    ap.add_argument("--action", default="/move_action", help="move_group's MoveGroup action")
-    ap.add_argument("--joint-states", default="/joint_states")
-    ap.add_argument("--markers", required=True, help="marker=topic,... (geometry_msgs/PointStamped topics)")
-    ap.add_argument("--velocity", type=float, default=0.2, help="velocity and acceleration scaling")
-    ap.add_argument("--still", type=float, default=1e-4, help="[rad] settled when joints stay within this")
-    ap.add_argument("--settle", type=float, default=0.5, help="[s] ... for this long")
-    ap.add_argument("--dwell", type=float, default=0.5, help="[s] extra wait for vibrations to die out")
-    ap.add_argument("--window", type=float, default=1.0, help="[s] averaging window of the readings")
-    args = ap.parse_args(argv)
-    bridge = RosBridge(args)
+def main() -> int:
+    """Keep stdout for the protocol only, then serve calib's requests."""
+    proto = os.fdopen(os.dup(1), "w", buffering=1, encoding="utf-8")
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    link = Ros2Link()
     try:
-        for line in sys.stdin:
-            if not line.strip():
-                continue
-            req = json.loads(line)
-            op = req.get("op")
-            try:
-                if op == "hello":
-                    ans = {"ok": True, "protocol": PROTOCOL, "name": "ros2 moveit bridge"}
-                elif op == "move_to":
-                    ans = bridge.move_to(req["q"], float(req.get("timeout", 60.0)))
-                elif op == "wait_settled":
-                    ans = bridge.wait_settled(float(req.get("timeout", 10.0)))
-                elif op == "read_joints":
-                    ans = bridge.read_joints()
-                elif op == "read_markers":
-                    ans = bridge.read_markers()
-                elif op == "shutdown":
-                    ans = {"ok": True}
-                else:
-                    ans = {"ok": False, "error": "unknown_op", "message": str(op)}
-            except Exception as exc:  # noqa: BLE001 - report, keep serving
-                log("error in", op, repr(exc))
-                ans = {"ok": False, "error": "failed", "message": repr(exc)}
-            print(json.dumps({"id": req.get("id", 0)} | ans), flush=True)
-            if op == "shutdown":
-                break
+        return serve(BridgeCore(link), NAME, sys.stdin, proto)
     finally:
-        bridge.close()
-    return 0
+        link.close()
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    sys.stderr.flush()
+    os._exit(code)

@@ -22,7 +22,7 @@ LIVE = "Live robot (--driver exec)"
 def command(
     run: Optional[Path] = run_argument("Run folder (made by `calib model`)."),
     cell: Optional[Path] = cell_option(),
-    driver: str = typer.Option("sim", "--driver", "-d", help="sim, csv, rosbag, exec, or a plugin's name."),
+    driver: str = typer.Option("sim", "--driver", "-d", help="sim, csv, rosbag, exec, ros, or a plugin's name."),
     set_name: str = typer.Option("calibration", "--set", help="calibration or verification."),
     poses: Optional[int] = typer.Option(None, help="Random poses inside the joint ranges instead of the selection."),
     seed: int = typer.Option(0, help="Seed of the simulated robot, its noise and random poses."),
