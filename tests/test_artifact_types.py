@@ -21,7 +21,9 @@ TYPES = artifact_types()
 
 
 def test_every_artifact_has_a_class_a_schema_and_a_run_file():
-    assert set(TYPES) == set(SCHEMA_VERSIONS) == {schema for _, schema, _ in ARTIFACTS}
+    # the export files (calib/export-*) are written for other tools and never read back by calib
+    read_back = {s for s in SCHEMA_VERSIONS if not s.startswith("calib/export-")}
+    assert set(TYPES) == read_back == {schema for _, schema, _ in ARTIFACTS}
     for schema, cls in TYPES.items():
         assert cls.SCHEMA == schema and cls.STAGE
         assert (SCHEMA_DIR / f"{cls.schema_name()}.schema.json").is_file(), schema
