@@ -18,7 +18,8 @@ class Corrections(Artifact):
     markers: dict[str, list[float]]
     joints: list[dict[str, Any]]  # joint, type, nominal, calibrated, delta (+ offset, compliance, backlash)
     note: str
-    urdf: dict[str, str]  # path, sha256, source
+    urdf: dict[str, str] | None = None  # --format urdf: path, sha256, source
+    export: dict[str, str] | None = None  # another --format: format, path, sha256
 
     @classmethod
     def remake(cls, run: Path | str) -> str:

@@ -34,13 +34,9 @@ def command(
     run = ensure_model(run, cell)
 
     res = run_export(run, out, tracker_root, fmt, tracker_frame)
-    rows = []
-    for j in res.doc["joints"]:
-        d = j["delta"]
-        t = 1e3 * (d["tx"] ** 2 + d["ty"] ** 2 + d["tz"] ** 2) ** 0.5
-        r = 1e3 * (d["rx"] ** 2 + d["ry"] ** 2 + d["rz"] ** 2) ** 0.5
-        off = f"{1e3 * j['offset']:.3f}" if "offset" in j else ""
-        rows.append([j["joint"], f"{t:.3f}", f"{r:.3f}", off])
+    from ..artifacts.corrections import Corrections
+
+    rows = Corrections.read(res.corrections, check_inputs=False).joint_rows()
     print_table(f"{res.path}  (+ {res.corrections})", ["joint", "|dt| (mm)", "|dr| (mrad)", "offset (mrad or mm)"], rows)
     for line in res.messages:
         typer.echo(line)

@@ -37,12 +37,7 @@ def command(
 
     res = run_identify(run, IdentifyOptions(solver, model, _groups(fix), _groups(free), max_iterations, tol,
                                             reject_sigma))
-    d = res.doc
-    rows = [["model", d["model"]], ["solver", d["solver"]["name"]], ["iterations", d["solver"]["iterations"]],
-            ["stopping", d["solver"]["stopping"]], ["free parameters", d["counts"]["free"]],
-            ["unidentifiable here", d["counts"]["unidentifiable"]],
-            ["readings used / rejected", f"{d['data']['used']} / {d['data']['rejected']}"],
-            ["residual RMS (mm)", f"{1e3 * d['residuals']['rms']:.4f}"],
-            ["residual max (mm)", f"{1e3 * d['residuals']['max']:.4f}"],
-            ["seconds", d["timing"]["seconds"]]]
+    from ..artifacts.identified import Identified
+
+    rows = Identified.read(res.path, check_inputs=False).summary_rows()
     print_table(str(res.path), ["identify", "value"], rows)

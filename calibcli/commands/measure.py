@@ -66,9 +66,9 @@ def command(
 
 def _bag_summary(path: Path) -> None:
     """The clock offset and plan matching recorded by the rosbag driver."""
-    from ..artifacts import split_csv_header
+    from ..artifacts.measurements import Measurements
 
-    info = split_csv_header(path.read_text(encoding="utf-8"))[0].get("rosbag") or {}
+    info = Measurements.read(path, schema_only=True).extra.get("rosbag") or {}
     off = info.get("clock_offset") or {}
     if off:
         typer.echo(f"tracker clock offset: {off.get('seconds')} s ({off.get('source')})")

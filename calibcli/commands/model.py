@@ -24,12 +24,6 @@ def command(
 
     run = default_run(cell, run)
     res = run_model(run, cell, seed=seed, configurations=configurations)
-    n_geo = sum(p.geometric for p in res.model.parameters)
-    print_table(
-        f"{res.path}",
-        ["parameters", "count"],
-        [["joints calibrated", res.model.n_joints], ["geometric parameters", n_geo],
-         ["identifiable", len(res.analysis.kept)], ["  base", res.counts.get("base", 0)],
-         ["  robot", res.counts.get("robot", 0)], ["  markers", res.counts.get("markers", 0)],
-         ["condition number", f"{res.analysis.condition_number:.1f}"]],
-    )
+    from ..artifacts.model import Model
+
+    print_table(f"{res.path}", ["parameters", "count"], Model.read(res.path, check_inputs=False).summary_rows())

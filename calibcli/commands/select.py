@@ -40,16 +40,7 @@ def command(
     res = run_select(run, count=count, method_name=method, criterion_name=criterion, iterations=iterations,
                      seed=seed, set_name=set_name, poses_file=poses, candidates=candidates, approach=approach,
                      approach_step=approach_step, approach_direction=approach_direction, metric=travel_metric)
-    def fmt(v: float | None) -> str:
-        return "-" if v is None else f"{v:.4g}"
-    rows = [["poses", res.count], ["identifiable parameters", res.n_identifiable], ["method", res.method],
-            [f"{res.criterion} ({'log' if res.criterion == 'O1' else 'value'})", fmt(res.value)]]
-    if res.random_value is not None:
-        rows.append([f"{res.criterion} of a random draw", fmt(res.random_value)])
-    if res.set_name == "calibration":
-        rows += [["candidates", res.candidates], ["iterations", res.iterations]]
-    saved = 100 * (1 - res.travel_after / res.travel_before) if res.travel_before > 0 else 0.0
-    rows += [["travel unordered", f"{res.travel_before:.2f}"], ["travel ordered", f"{res.travel_after:.2f}"],
-             ["travel saved", f"{saved:.0f} %"], ["approach poses", res.approach_rows],
-             ["seconds", f"{res.seconds:.2f}"]]
+    from ..artifacts.selection import Selection
+
+    rows = Selection.read(res.path, check_inputs=False).summary_rows()
     print_table(f"{res.path}", ["selection", "value"], rows)

@@ -26,11 +26,12 @@ def command(
     run = ensure_model(run, cell)
 
     res = run_verify(run, plot=plot, reregister=reregister)
-    d = res.doc
-    rows = [[k, f"{1e3 * d['nominal'][k]:.4f}", f"{1e3 * d['calibrated'][k]:.4f}"] for k in ("mean", "rms", "median", "max")]
-    print_table(f"{res.path}: {d['poses']} poses, {d['readings']} marker readings (errors in mm)",
-                ["error", "nominal", "calibrated"], rows)
-    typer.echo(f"improvement: {d['improvement_percent']:.1f} % (1 - calibrated / nominal mean error, "
+    from ..artifacts.verification import Verification
+
+    v = Verification.read(res.path, check_inputs=False)
+    print_table(f"{res.path}: {v.poses} poses, {v.readings} marker readings (errors in mm)",
+                ["error", "nominal", "calibrated"], v.error_rows())
+    typer.echo(f"improvement: {v.improvement_percent:.1f} % (1 - calibrated / nominal mean error, "
                "the rate of Table I in Pascal et al.'s ROS calibration paper)")
     if res.plot:
         typer.echo(f"plot: {res.plot}")

@@ -47,7 +47,7 @@ class ReportResult:
 
 def render(p: Page, t0: float) -> str:
     model = p.data.doc(MODEL)
-    title_robot = robot_name(p.run, model) or ((model or {}).get("cell") or {}).get("name") or p.run.name
+    title_robot = robot_name(p.run, model) or (model.cell_name if model else None) or p.run.name
     body = [section_summary(p), section_problems(p), section_cell(p), section_measured(p), section_parameters(p),
             section_residuals(p), section_verification(p), section_outliers(p)]
     body.append(section_timing(p, time.perf_counter() - t0))

@@ -1,12 +1,12 @@
-"""The report's tolerant view of a run: every artifact loaded if it is there, with its state.
+"""The report's tolerant view of a run: every artifact loaded as its typed class if it is there.
 
-Artifacts are read without the staleness check (a report describes what is there); a stale or
-unreadable one is kept with a message instead of raising.
+Artifacts are read without the staleness check (a report describes what is there); a stale one
+is kept with a message, an unreadable or invalid one (its schema names the field) is reported
+instead of raising.
 """
 
 from __future__ import annotations
 
-import io
 import re
 from collections import Counter
 from dataclasses import dataclass, field
@@ -15,98 +15,83 @@ from typing import Any
 
 import numpy as np
 
-from calibcli.artifacts import check_header, input_path, read_yaml, split_csv_header
+from calibcli.artifacts import artifact_types, check_header, read_csv, read_yaml
+from calibcli.artifacts.base import Artifact
+from calibcli.artifacts.model import Model
 from calibcli.errors import CalibError
-from calibcli.run import IDENTIFIED, MODEL, SAMPLES, SELECTION, SELECTIONS, SETS, VERIFICATION, measurement_path
+from calibcli.run import ARTIFACTS, IDENTIFIED, MODEL, SAMPLES, SELECTIONS, SETS, VERIFICATION, measurement_path
+
+# what the report shows, in pipeline order (relative to RUN)
+REPORTED = (MODEL, SAMPLES, *(SELECTIONS[s] for s in SETS), *(str(measurement_path(Path(), s)) for s in SETS),
+            IDENTIFIED, VERIFICATION)
 
 
 @dataclass
-class Artifact:
-    """One artifact of the run as the report sees it."""
+class Entry:
+    """One artifact of the run as the report sees it: its typed content (None when missing or
+    unreadable) and its state."""
 
     name: str  # path relative to RUN
     stage: str
-    doc: dict | None = None  # YAML body, or a CSV's header
-    frame: Any = None  # a CSV's table (pandas)
+    art: Any = None  # the typed artifact (calibcli.artifacts.*)
     status: str = "missing"  # missing | ok | stale | unreadable
     message: str = ""
+
+    @property
+    def frame(self) -> Any:
+        """A CSV artifact's table (pandas), None otherwise."""
+        return getattr(self.art, "table", None)
 
 
 @dataclass
 class RunData:
     run: Path
-    artifacts: dict[str, Artifact] = field(default_factory=dict)
+    artifacts: dict[str, Entry] = field(default_factory=dict)
 
-    def doc(self, name: str) -> dict | None:
+    def doc(self, name: str) -> Any:
+        """The typed artifact `name` (relative to RUN), None when missing or unreadable."""
         a = self.artifacts.get(name)
-        return a.doc if a is not None else None
+        return a.art if a is not None else None
 
 
-def _rerun(stage: str, run: Path) -> str:
-    return {"model": f"calib model {run} --cell CELL.yaml", "sample": f"calib sample {run}",
-            "select": f"calib select {run}", "measure": f"calib measure {run}",
-            "identify": f"calib identify {run}", "verify": f"calib verify {run}"}.get(stage, stage)
-
-
-def _finish(a: Artifact, path: Path, schema: str, run: Path) -> None:
-    """Schema and staleness of a loaded artifact."""
-    if a.doc.get("schema") != schema:
-        a.status, a.message, a.doc, a.frame = "unreadable", f"is a '{a.doc.get('schema')}' file, not {schema}", None, None
-        return
-    try:
-        check_header(path, a.doc, schema, _rerun(a.stage, run))
-        a.status = "ok"
-    except CalibError as exc:
-        a.status, a.message = "stale", exc.detail
-
-
-def _load_yaml(run: Path, name: str, schema: str, stage: str) -> Artifact:
-    a = Artifact(name, stage)
+def _load(run: Path, name: str, cls: type[Artifact], stage: str) -> Entry:
+    """Read, validate and check one artifact, turning every failure into a state."""
+    a = Entry(name, stage)
     path = run / name
     if not path.is_file():
         return a
+    rerun = cls.remake(run)
     try:
-        a.doc = read_yaml(path, schema, _rerun(stage, run), check_inputs=False)
+        if cls.CSV:
+            doc, frame = read_csv(path, cls.SCHEMA, rerun, check_inputs=False, **cls.table_options())
+        else:
+            doc, frame = read_yaml(path, cls.SCHEMA, rerun, check_inputs=False), None
     except CalibError as exc:
         a.status, a.message = "unreadable", exc.detail
         return a
-    _finish(a, path, schema, run)
-    return a
-
-
-def _load_csv(run: Path, name: str, schema: str, stage: str) -> Artifact:
-    import pandas as pd
-
-    a = Artifact(name, stage)
-    path = run / name
-    if not path.is_file():
+    if doc.get("schema") != cls.SCHEMA:
+        a.status, a.message = "unreadable", f"is a '{doc.get('schema')}' file, not {cls.SCHEMA}"
         return a
     try:
-        header, body = split_csv_header(path.read_text(encoding="utf-8"))
-        a.doc = header if isinstance(header, dict) else {}
-        a.frame = pd.read_csv(io.StringIO(body), dtype={"pose": str, "kind": str, "status": str, "message": str},
-                              keep_default_na=False, na_values=[""]) if body.strip() else pd.DataFrame()
-    except Exception as exc:  # noqa: BLE001 - a broken file is reported, not raised
-        a.status, a.message, a.doc, a.frame = "unreadable", f"cannot be read ({exc})", None, None
-        return a
-    _finish(a, path, schema, run)
+        check_header(path, doc, cls.SCHEMA, rerun)
+        a.status = "ok"
+    except CalibError as exc:
+        a.status, a.message = "stale", exc.detail
+    try:
+        a.art = cls.from_doc(doc, path, **({"table": frame} if cls.CSV else {}))
+    except CalibError as exc:
+        a.status, a.message = "unreadable", f"{exc.where}: {exc.detail}" if exc.where else exc.detail
     return a
 
 
 def load_run(run: Path) -> RunData:
     """Every artifact the report knows, each possibly missing."""
     data = RunData(run)
-    loaders = [
-        (MODEL, "calib/model", "model", _load_yaml),
-        (SAMPLES, "calib/samples", "sample", _load_csv),
-        (SELECTION, "calib/selection", "select", _load_csv),
-        (SELECTIONS["verification"], "calib/selection", "select", _load_csv),
-        *[(str(measurement_path(Path(), s)), "calib/measurements", "measure", _load_csv) for s in SETS],
-        (IDENTIFIED, "calib/identified", "identify", _load_yaml),
-        (VERIFICATION, "calib/verification", "verify", _load_yaml),
-    ]
-    for name, schema, stage, loader in loaders:
-        data.artifacts[name] = loader(run, name, schema, stage)
+    types = artifact_types()
+    schema_of = {name: (schema, stage) for name, schema, stage in ARTIFACTS}
+    for name in REPORTED:
+        schema, stage = schema_of[name]
+        data.artifacts[name] = _load(run, name, types[schema], stage)
     return data
 
 
@@ -114,24 +99,31 @@ def pose_errors(per_pose: list[dict], key: str) -> np.ndarray:
     return np.array([[np.nan if v is None else float(v) for v in p[key]] for p in per_pose], float)
 
 
-def robot_name(run: Path, model: dict | None) -> str | None:
-    if not model:
+def input_file(run: Path, art: Artifact | None, role: str) -> Path | None:
+    """An input an artifact in RUN records (absolute), None when it records none."""
+    rel = art.header.input(role) if art is not None else None
+    return (run / rel).resolve() if rel else None
+
+
+def robot_name(run: Path, model: Model | None) -> str | None:
+    urdf = input_file(run, model, "urdf")
+    if urdf is None:
         return None
     try:
-        text = input_path(run / MODEL, model, "urdf").read_text(encoding="utf-8", errors="replace")[:20000]
-    except (KeyError, OSError, TypeError):
+        text = urdf.read_text(encoding="utf-8", errors="replace")[:20000]
+    except OSError:
         return None
     m = re.search(r"<robot\b[^>]*\bname\s*=\s*[\"']([^\"']*)[\"']", text)
     return m.group(1) if m else None
 
 
-def measure_summary(a: Artifact) -> dict | None:
+def measure_summary(a: Entry) -> dict | None:
     """Counts and timing of a measurement file."""
-    if a.doc is None or a.frame is None:
+    if a.art is None or a.frame is None:
         return None
-    f = a.frame
-    markers = list(a.doc.get("markers") or [])
-    out: dict[str, Any] = {"driver": a.doc.get("driver"), "plan": a.doc.get("plan") or {}, "sim": a.doc.get("sim"),
+    f, m = a.frame, a.art
+    markers = list(m.markers)
+    out: dict[str, Any] = {"driver": m.driver, "plan": m.plan, "sim": m.extra.get("sim"),
                            "rows": len(f), "markers": markers}
     if len(f) == 0 or "status" not in f.columns:
         out.update(poses=0, ok=0, statuses={}, approach=0, readings=0, possible=0, span=None, per_pose=None)

@@ -15,26 +15,19 @@ def _planning(p: Page) -> str:
     d = p.data
     out = []
     s = d.artifacts[SAMPLES]
-    if s.doc is not None:
-        c = s.doc.get("counts") or {}
-        dropped = c.get("dropped") or {}
-        dropped_s = ", ".join(f"{k} {v}" for k, v in dropped.items()) if isinstance(dropped, dict) else str(dropped)
-        out.append("<h3>Samples (calib sample)</h3>" + kv([
-            ("sampled", c.get("sampled", "–")), ("kept", c.get("kept", "–")), ("dropped", dropped_s or "none"),
-            ("collision checked", {True: "yes", False: "no (no robot geometry)"}.get(
-                (s.doc.get("collision") or {}).get("checked"), "–")),
-        ]))
+    if s.art is not None:
+        out.append("<h3>Samples (calib sample)</h3>" + kv(s.art.summary_rows()))
         if report_path(p.run, SAMPLES_FIGURE).is_file():  # drawn by calib sample
             out.append(figure(SAMPLES_FIGURE, "The samples drawn by calib sample (its figure).", "samples"))
     for name, label in ((SELECTIONS[s], s) for s in SETS):
         a = d.artifacts[name]
-        if a.doc is None:
+        if a.art is None:
             continue
-        h = a.doc
-        idx = h.get("index") or {}
-        travel = h.get("travel") or {}
-        pairs = [("poses", h.get("count", "–")), ("method", f"{h.get('method', '–')}: {h.get('method_description') or ''}"),
-                 ("criterion", f"{h.get('criterion', '–')}: {h.get('criterion_description') or ''}")]
+        h = a.art
+        idx = h.index
+        travel = h.travel
+        pairs = [("poses", h.count), ("method", f"{h.method}: {h.method_description or ''}"),
+                 ("criterion", f"{h.criterion}: {h.criterion_description or ''}")]
         if finite(idx.get("value")):
             rnd = (idx.get("random") or {}).get("value") if isinstance(idx.get("random"), dict) else None
             pairs.append(("observability index", f"{idx['value']:.4g}" + (f" (random poses: {rnd:.4g})" if finite(rnd) else "")))

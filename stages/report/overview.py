@@ -9,7 +9,7 @@ import numpy as np
 from calibcli.run import IDENTIFIED, MODEL, VERIFICATION, measurement_path
 
 from .html import e, finite, kv, mm, mm_u, note, table
-from .loading import measure_summary, robot_name
+from .loading import input_file, measure_summary, robot_name
 from .page import Page
 
 
@@ -20,28 +20,28 @@ def section_summary(p: Page) -> str:
     cells = []
     robot = robot_name(p.run, model)
     if model:
-        r = model.get("robot", {})
-        chain = f"{r.get('base_link')} → {r.get('tool_link')}, {len(model.get('joints', []))} joints"
+        r = model.robot
+        chain = f"{r.get('base_link')} → {r.get('tool_link')}, {len(model.joints)} joints"
         cells.append(("Robot", robot or "(unnamed URDF)", chain))
-        cells.append(("Cell", (model.get("cell") or {}).get("name", "–"),
-                      f"{len(model.get('markers') or {})} markers"))
+        cells.append(("Cell", model.cell_name,
+                      f"{len(model.markers or {})} markers"))
     else:
         cells.append(("Robot", "unknown", "no model.yaml"))
     if ident:
-        dd = ident.get("data", {})
+        dd = ident.data
         cells.append(("Calibration set", f"{dd.get('poses', '–')} poses",
                       f"{dd.get('used', '–')} readings used, {dd.get('rejected', 0)} rejected"))
-        cells.append(("Identified", f"{(ident.get('counts') or {}).get('free', '–')} parameters",
-                      f"model {ident.get('model', '–')}, residual RMS {mm_u((ident.get('residuals') or {}).get('rms'))}"))
+        cells.append(("Identified", f"{(ident.counts or {}).get('free', '–')} parameters",
+                      f"model {ident.model}, residual RMS {mm_u((ident.residuals or {}).get('rms'))}"))
     elif cal:
         cells.append(("Calibration set", f"{cal['ok']} poses measured", "not identified yet"))
     if ver:
-        cells.append(("Verification set", f"{ver.get('poses', '–')} poses", f"{ver.get('readings', '–')} marker readings"))
+        cells.append(("Verification set", f"{ver.poses} poses", f"{ver.readings} marker readings"))
     cards = "".join(f'<div class="card"><div class="k">{e(k)}</div><div class="v">{e(v)}</div>'
                     f'<div class="s">{e(s)}</div></div>' for k, v, s in cells)
     if ver:
-        n, c = ver.get("nominal", {}), ver.get("calibrated", {})
-        rate = ver.get("improvement_percent")
+        n, c = ver.nominal, ver.calibrated
+        rate = ver.improvement_percent
         rows = [[k, mm(n.get(key)), "→", mm(c.get(key))] for k, key in (("mean", "mean"), ("RMS", "rms"), ("max", "max"))]
         errs = table(["error [mm]", "nominal", "", "calibrated"], rows, "errs")
         big = (f'<div class="rate"><div class="k">improvement rate</div><div class="big">'
@@ -62,15 +62,15 @@ def section_problems(p: Page) -> str:
             items.append(f"<li><b>{e(name)}</b> {e(a.message)}</li>")
     ident = p.data.doc(IDENTIFIED)
     if ident:
-        un = [q["name"] for q in ident.get("parameters", []) if q.get("status") == "unidentifiable"]
+        un = [q["name"] for q in ident.parameters if q.get("status") == "unidentifiable"]
         if un:
             items.append(f"<li>{len(un)} parameter(s) not identifiable from these poses and held at nominal: "
                          f"{e(', '.join(un))}</li>")
-        weak = [q["name"] for q in ident.get("parameters", []) if q.get("flag") == "poorly determined"]
+        weak = [q["name"] for q in ident.parameters if q.get("flag") == "poorly determined"]
         if weak:
             items.append(f"<li>{len(weak)} poorly determined estimate(s) (standard error above 1 mm / 1 mrad): "
                          f"{e(', '.join(weak))}</li>")
-        stop = (ident.get("solver") or {}).get("stopping")
+        stop = (ident.solver or {}).get("stopping")
         if stop and stop != "converged":
             items.append(f"<li>the solver stopped with '{e(stop)}', not 'converged'</li>")
     if not items:
@@ -84,10 +84,10 @@ def section_cell(p: Page) -> str:
     if not model:
         out.append(note(f"No model.yaml in this run: run `calib model {p.run} --cell CELL.yaml` first.", "warn"))
         return "".join(out) + "</section>"
-    r, idf = model.get("robot", {}), model.get("identifiability", {})
+    r, idf = model.robot, model.identifiability
     cnt = idf.get("identifiable", {})
     out.append(kv([
-        ("cell", f"{(model.get('cell') or {}).get('name', '–')} ({(model.get('cell') or {}).get('path', '–')})"),
+        ("cell", f"{model.cell_name} ({input_file(p.run, model, 'cell') or '–'})"),
         ("robot (URDF)", f"{robot_name(p.run, model) or '–'} ({r.get('urdf', '–')})"),
         ("chain", " → ".join([str(r.get("base_link"))] + [str(c) for c in r.get("chain", [])])),
         ("tool link", r.get("tool_link", "–")),
@@ -98,14 +98,14 @@ def section_cell(p: Page) -> str:
          else f"{idf.get('rank', '–')} of {idf.get('n_parameters', '–')}"),
     ]))
     rows = []
-    for j in model.get("joints", []):
+    for j in model.joints:
         unit = "m" if j.get("type") == "prismatic" else "rad"
         rows.append([j.get("name"), j.get("type"), f"{j.get('lower', float('nan')):.4f} {unit}",
                      f"{j.get('upper', float('nan')):.4f} {unit}"])
     out.append("<h3>Joints calibrated</h3>" + table(["joint", "type", "lower", "upper"], rows, "num"))
-    ident_markers = (ident or {}).get("markers") or {}
+    ident_markers = ident.markers if ident else {}
     rows = []
-    for m, nom in (model.get("markers") or {}).items():
+    for m, nom in (model.markers or {}).items():
         got = ident_markers.get(m)
         nom_s = "unknown (estimated)" if nom is None else ", ".join(mm(v, 2) for v in nom)
         got_s = ", ".join(mm(v, 3) for v in got) if got is not None else "–"

@@ -35,14 +35,14 @@ def section_parameters(p: Page) -> str:
     if not ident:
         out.append(note(f"No identified.yaml: run `calib identify {p.run}`.", "warn"))
         return "".join(out) + "</section>"
-    sol, groups = ident.get("solver") or {}, ident.get("groups") or {}
-    tb = ident.get("tracker_to_base") or {}
-    params = ident.get("parameters") or []
+    sol, groups = ident.solver or {}, ident.groups or {}
+    tb = ident.tracker_to_base or {}
+    params = ident.parameters or []
     status = Counter(q.get("status") for q in params)
     xyz = ", ".join(mm(v, 3) for v in tb.get("xyz", [])) or "–"
     rpy = ", ".join(f"{float(v):.5f}" for v in tb.get("rpy", [])) or "–"
     out.append(kv([
-        ("error model", ident.get("model", "–")),
+        ("error model", ident.model),
         ("solver", f"{sol.get('name', '–')}: {sol.get('iterations', '–')} iterations in {sol.get('rounds', '–')} "
                    f"rejection round(s), {sol.get('stopping', '–')}"),
         ("parameters", f"{status.get('estimated', 0)} estimated, {status.get('fixed', 0)} fixed at nominal, "
@@ -51,7 +51,7 @@ def section_parameters(p: Page) -> str:
                    f"{', '.join(groups.get('free') or []) or 'all'}"),
         ("tracker → base", f"xyz {xyz} mm, rpy {rpy} rad"),
     ]))
-    meta = {q["name"]: q for q in (model or {}).get("parameters", []) if "name" in q}
+    meta = {q["name"]: q for q in (model.parameters if model else []) if "name" in q}
     # placements: element -> axis -> parameter, in the model's order
     placements: dict[str, dict[str, dict]] = {}
     terms: dict[str, dict[str, dict]] = {}
@@ -103,7 +103,7 @@ def section_parameters(p: Page) -> str:
     if flagged:
         rows = [[q.get("name"), q.get("flag"), ", ".join(q.get("absorbed_by") or [])] for q in flagged]
         out.append("<h3>Flagged parameters</h3>" + table(["parameter", "flag", "absorbed by"], rows))
-    high = ident.get("high_correlations") or []
+    high = ident.high_correlations or []
     if high:
         rows = [[h.get("a"), h.get("b"), f"{float(h.get('rho', float('nan'))):+.4f}"] for h in high[:40]]
         out.append(f"<h3>Highly correlated estimates (|ρ| &gt; 0.95, {len(high)})</h3>" + table(["a", "b", "ρ"], rows, "num"))

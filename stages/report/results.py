@@ -26,7 +26,7 @@ def section_residuals(p: Page) -> str:
     if not ident:
         out.append(note("No identified.yaml: no residuals yet.", "warn"))
         return "".join(out) + "</section>"
-    res = ident.get("residuals") or {}
+    res = ident.residuals or {}
     out.append(f"<p>On the calibration set, readings kept: RMS {e(mm_u(res.get('rms')))}, max {e(mm_u(res.get('max')))}, "
                f"noise estimate per axis {e(mm_u(res.get('sigma_per_axis'), 4))}.</p>")
     pm = res.get("per_marker") or {}
@@ -57,16 +57,16 @@ def section_verification(p: Page) -> str:
         out.append(note(f"No verification.yaml: measure a verification set (`calib measure {p.run} --set verification`) "
                         f"and run `calib verify {p.run}`.", "warn"))
         return "".join(out) + "</section>"
-    n, c = ver.get("nominal") or {}, ver.get("calibrated") or {}
-    out.append(f"<p>{e(ver.get('poses'))} poses not used for identification, {e(ver.get('readings'))} marker readings; "
-               f"model: {e(ver.get('model', '–'))}. The nominal model gets its base registered on these same "
+    n, c = ver.nominal or {}, ver.calibrated or {}
+    out.append(f"<p>{e(ver.poses)} poses not used for identification, {e(ver.readings)} marker readings; "
+               f"model: {e(ver.model)}. The nominal model gets its base registered on these same "
                "measurements (the best it can do).</p>")
     rows = [[k, mm(n.get(key)), mm(c.get(key)), f"{100 * (1 - c[key] / n[key]):.1f} %"
              if finite(n.get(key)) and finite(c.get(key)) and n[key] > 0 else "–"]
             for k, key in (("mean", "mean"), ("RMS", "rms"), ("median", "median"), ("max", "max"))]
     out.append(table(["marker position error", "nominal [mm]", "calibrated [mm]", "reduction"], rows, "num"))
-    per_pose = ver.get("per_pose") or []
-    markers = list(ver.get("markers") or [])
+    per_pose = ver.per_pose or []
+    markers = list(ver.markers or [])
     if per_pose:
         poses = [str(q.get("pose")) for q in per_pose]
         e_nom, e_cal = pose_errors(per_pose, "nominal"), pose_errors(per_pose, "calibrated")
@@ -82,7 +82,7 @@ def section_verification(p: Page) -> str:
         src = p.draw(HISTOGRAM_FIGURE, plots.plot_histogram, e_nom, e_cal)
         if src:
             out.append(figure(src, "All marker errors of the verification set, log-spaced bins.", "histogram of errors"))
-    pm = ver.get("per_marker") or {}
+    pm = ver.per_marker or {}
     rows = []
     for m, v in pm.items():
         vn, vc = v.get("nominal") or {}, v.get("calibrated") or {}
@@ -111,8 +111,8 @@ def section_outliers(p: Page) -> str:
     if not ident:
         out.append(note("No identified.yaml: no outlier rejection yet.", "warn"))
         return "".join(out) + "</section>"
-    dd = ident.get("data") or {}
-    rej = sorted(ident.get("rejected_readings") or [], key=lambda r: -float(r.get("error") or 0))
+    dd = ident.data or {}
+    rej = sorted(ident.rejected_readings or [], key=lambda r: -float(r.get("error") or 0))
     sigma = dd.get("reject_sigma")
     rule = (f"readings beyond {sigma:g} robust sigmas of the residuals are rejected, iteratively"
             if finite(sigma) and float(sigma) > 0 else "outlier rejection was off")

@@ -18,7 +18,7 @@ from calibcli.run import (
     measurement_path,
 )
 
-from .html import finite, seconds, table
+from .html import e, finite, kv, seconds, table
 from .loading import measure_summary
 from .page import Page
 
@@ -28,12 +28,12 @@ def section_timing(p: Page, report_seconds: float) -> str:
     rows = []
 
     def created(name: str) -> str:
-        doc = d.doc(name)
-        return str(doc.get("created", "–")) if doc else "–"
+        art = d.doc(name)
+        return str(art.header.created) if art else "–"
 
     def add(stage: str, name: str, secs: Any, detail: str = "") -> None:
         a = d.artifacts.get(name)
-        if a is None or a.doc is None:
+        if a is None or a.art is None:
             rows.append([stage, "not run", "", name, ""])
             return
         rows.append([stage, seconds(secs) if finite(secs) else "not recorded", created(name), name, detail])
@@ -41,9 +41,9 @@ def section_timing(p: Page, report_seconds: float) -> str:
     add("model", MODEL, None)
     for name, stage in ((SAMPLES, "sample"), (SELECTION, "select"), (SELECTIONS["verification"], "select (verification)")):
         a = d.artifacts[name]
-        if a.doc is None and name == SELECTIONS["verification"]:
+        if a.art is None and name == SELECTIONS["verification"]:
             continue  # a verification set is rarely planned
-        t = (a.doc or {}).get("timing") or {}
+        t = (a.art.timing if a.art else None) or {}
         total = t.get("total_s")
         if total is None and t:
             total = (t.get("setup_s") or 0) + t["sampling_s"] if "sampling_s" in t else max(t.values())
@@ -59,10 +59,10 @@ def section_timing(p: Page, report_seconds: float) -> str:
             detail = f"{m['rows']} rows, {per_s} per pose (from the rows' times)"
         add(f"measure ({s})", name, m.get("span") if m else None, detail)
     ident = d.doc(IDENTIFIED)
-    add("identify", IDENTIFIED, ((ident or {}).get("timing") or {}).get("seconds"),
-        f"{((ident or {}).get('solver') or {}).get('iterations', '–')} iterations" if ident else "")
+    add("identify", IDENTIFIED, (ident.timing if ident else {}).get("seconds"),
+        f"{ident.solver.get('iterations', '–') if ident else '–'} iterations" if ident else "")
     ver = d.doc(VERIFICATION)
-    add("verify", VERIFICATION, ((ver or {}).get("timing") or {}).get("seconds"))
+    add("verify", VERIFICATION, (ver.timing if ver else {}).get("seconds"))
     rows.append(["report", seconds(report_seconds), "now", f"{REPORT}/{REPORT_INDEX}", f"{len(p.images)} figures"])
     return ('<section id="timing"><h2>7. Timing</h2><p>Durations the stages recorded in their artifacts; '
             "a measurement campaign's is the span of its rows' time stamps (for imported data, the "
@@ -73,12 +73,16 @@ def section_timing(p: Page, report_seconds: float) -> str:
 def section_files(p: Page) -> str:
     rows, classes = [], []
     for name, a in p.data.artifacts.items():
-        doc = a.doc or {}
+        h = a.art.header if a.art else None
         state = {"ok": "up to date", "missing": "missing", "stale": "stale", "unreadable": "unreadable"}[a.status]
-        rows.append([name, doc.get("schema", "–"), doc.get("calib_version", "–"), doc.get("created", "–"),
+        rows.append([name, h.schema if h else "–", h.calib_version if h else "–", h.created if h else "–",
                      state + (f": {a.message}" if a.message else "")])
         classes.append(a.status)
+    summaries = "".join(f"<h3>{e(name)}</h3>" + kv(a.art.summary_rows())
+                        for name, a in p.data.artifacts.items() if a.art is not None and a.art.summary_rows())
     return ('<section id="files"><h2>8. Artifacts</h2>'
             + table(["file", "schema", "calib", "created", "state"], rows, "small", row_classes=classes)
+            + (f"<details><summary>What each artifact says (the rows its command prints)</summary>{summaries}"
+               "</details>" if summaries else "")
             + "</section>")
 
