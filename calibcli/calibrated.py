@@ -22,6 +22,20 @@ class CalibratedRobot:
     model: KinematicModel  # base placement = identified tracker -> base_link
     theta: np.ndarray
     terms: tuple[str, ...] = ()  # the joint terms of its error model, e.g. ("compliance", "backlash")
+    free: np.ndarray | None = None  # parameter indices of `cov`'s rows and columns
+    cov: np.ndarray | None = None  # covariance of the estimated robot parameters
+
+    def bounds(self, Q: np.ndarray, direction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """95 % bounds [m] of the predicted marker points (N, M) and tool_link origin (N,)."""
+        from .uncertainty import bound, point_covariances
+
+        if self.cov is None or self.free is None:
+            raise CalibError("holds no covariance; rerun `calib identify` with this calib version",
+                             self.ctx.run / IDENTIFIED)
+        inputs = self.inputs(Q, direction)
+        markers = bound(point_covariances(self.model, self.theta, Q, inputs, self.free, self.cov))
+        tool = bound(point_covariances(self.model, self.theta, Q, inputs, self.free, self.cov, tool=True))[:, 0]
+        return markers, tool
 
     def inputs(self, Q: np.ndarray, direction: np.ndarray | None = None):
         """The joint terms' per-row inputs (a term reading approach sides is skipped without them)."""
@@ -51,4 +65,14 @@ def load_calibrated(ctx: RunContext, path: Path | None = None) -> CalibratedRobo
     if T.shape != (4, 4) or theta.shape != (ctx.model.n_params,) or not np.all(np.isfinite(theta)):
         raise CalibError(f"does not fit this run's model ({ctx.model.n_params} parameters); rerun "
                          f"`calib identify {ctx.run}`", path)
-    return CalibratedRobot(ctx, ctx.model.with_base(T), theta, terms)
+    free, cov = None, None
+    if isinstance(doc.get("covariance"), dict):
+        try:
+            names = list(doc["covariance"]["parameters"])
+            C = np.array(doc["covariance"]["matrix"], float).reshape(len(names), len(names))
+        except (KeyError, TypeError, ValueError):
+            raise CalibError(f"has an unreadable covariance; rerun `calib identify {ctx.run}`", path) from None
+        robot = [k for k, n in enumerate(names) if n in ctx.model.parameters_by_name]
+        free = np.array([ctx.model.parameters_by_name[names[k]] for k in robot], int)
+        cov = C[np.ix_(robot, robot)]  # the measurement kinds' own unknowns marginalised out
+    return CalibratedRobot(ctx, ctx.model.with_base(T), theta, terms, free, cov)

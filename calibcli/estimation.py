@@ -12,9 +12,28 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import CalibError
+from .identifiability import Identifiability
 from .kinds import CHI_MEDIAN, Campaign
 from .kinematics import KinematicModel
+from .parameters import Parameter
 from .solvers import Solver, SolveResult
+
+
+@dataclass
+class Problem:
+    """A campaign ready to fit: the start (registered model, theta, own unknowns) and the free set."""
+
+    campaign: Campaign
+    model: KinematicModel  # its base placement is the start's tracker -> base
+    theta: np.ndarray
+    own: np.ndarray
+    params: list[Parameter]  # the robot's, then the kinds' own unknowns
+    candidates: list[int]  # what the options free
+    rank: Identifiability  # of the candidates at the start
+
+    @property
+    def free(self) -> list[int]:
+        return list(self.rank.kept)
 
 
 @dataclass
@@ -48,7 +67,7 @@ def _evaluate(model: KinematicModel, campaign: Campaign, z0: np.ndarray, free: l
 
 def fit(model: KinematicModel, campaign: Campaign, theta: np.ndarray, own: np.ndarray, free: list[int],
         solver: Solver, reject_sigma: float = 5.0, max_rounds: int = 6,
-        active: list[np.ndarray] | None = None, source=None) -> Fit:
+        active: list[np.ndarray] | None = None, source=None, covariance: bool = True) -> Fit:
     """Estimate the `free` unknowns from the readings `active` (default: all) of `campaign`."""
     P = model.n_params
     z = np.concatenate([theta, own])
@@ -84,6 +103,8 @@ def fit(model: KinematicModel, campaign: Campaign, theta: np.ndarray, own: np.nd
         if left <= len(free):
             raise CalibError("too many readings rejected as outliers to identify the model", source)
     act = [u & ~r for u, r in zip(usable, rejected)]
+    if not covariance:
+        return Fit(z[:P].copy(), z[P:].copy(), list(free), act, rejected, res, rounds, total, per_round)
     r, J = _evaluate(model, campaign, z, free, act)(x)
     dof = max(len(r) - len(free), 1)
     s2 = float(r @ r) / dof

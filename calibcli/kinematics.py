@@ -71,6 +71,10 @@ class KinematicModel:
                 return sl
         raise KeyError(f"no error term '{name}' in this model")
 
+    @property
+    def parameters_by_name(self) -> dict[str, int]:
+        return {p.name: i for i, p in enumerate(self.parameters)}
+
     def index(self, name: str) -> int:
         """Position of a parameter by its full name, e.g. 'elbow_joint.tz'."""
         for i, p in enumerate(self.parameters):
@@ -136,6 +140,11 @@ class KinematicModel:
 
     def jacobian(self, theta: np.ndarray, Q: np.ndarray, inputs: Inputs = None) -> np.ndarray:
         """d markers / d theta, (N, M, 3, P): analytic, exact at any theta (uses exp's right Jacobian)."""
+        return self.markers_and_jacobian(theta, Q, inputs)[1]
+
+    def markers_and_jacobian(self, theta: np.ndarray, Q: np.ndarray,
+                             inputs: Inputs = None) -> tuple[np.ndarray, np.ndarray]:
+        """markers(...) and jacobian(...) from one pass along the chain."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         Qeff = self.effective_joints(theta, Q, inputs)
         frames, T = self._propagate(theta, Qeff)
@@ -147,18 +156,25 @@ class KinematicModel:
             R, o = F[:, :3, :3], F[:, :3, 3]
             d = p - o[:, None, :]
             Jv = np.broadcast_to(R[:, None], (n, nm, 3, 3))
-            Jw = np.stack([np.cross(R[:, None, :, i], d) for i in range(3)], axis=-1)
+            Jw = np.stack([_cross(R[:, None, :, i], d) for i in range(3)], axis=-1)
             J[..., 6 * k: 6 * k + 6] = np.concatenate([Jv, Jw], axis=-1) @ right_jacobian(theta[6 * k: 6 * k + 6])
             if pl.motion is not None:
                 a = R @ pl.axis
-                col = np.cross(a[:, None, :], d) if pl.motion == "revolute" else np.broadcast_to(a[:, None, :], d.shape)
+                col = _cross(a[:, None, :], d) if pl.motion == "revolute" else np.broadcast_to(a[:, None, :], d.shape)
                 dq[..., pl.joint_index] = col
         ms = self.marker_slice
         for j in range(nm):
             J[:, j, :, ms.start + 3 * j: ms.start + 3 * j + 3] = T[:, :3, :3]
         for term, sl in self._active(inputs):
             J[..., sl] = term.jacobian(dq, theta[sl], Q, inputs[term.name])
-        return J
+        return p, J
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (np.cross's arithmetic, without its axis handling)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _axis_index(axis: np.ndarray, joint: str, path: str) -> int:

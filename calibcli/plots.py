@@ -164,3 +164,22 @@ def plot_residuals(path: Path, markers: list[str], rms: list[float | None], peak
     ax.legend(loc="upper left", ncol=2, fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_uncertainty_map(path: Path, xyz: np.ndarray, u95: np.ndarray) -> Path:
+    """Tool positions over the workspace (base_link frame, top and side views), coloured by their 95 % bound."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), dpi=120)
+    u = 1e3 * np.asarray(u95, float)
+    order = np.argsort(u)  # the least certain drawn last, on top
+    for ax, (i, j, name) in zip(axes, ((0, 1, "top view (x, y)"), (0, 2, "side view (x, z)"))):
+        sc = ax.scatter(xyz[order, i], xyz[order, j], c=u[order], s=6, cmap="viridis",
+                        vmin=float(np.min(u)), vmax=float(np.percentile(u, 99)))
+        ax.set_xlabel(f"{'xyz'[i]} [m]")
+        ax.set_ylabel(f"{'xyz'[j]} [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(name, fontsize=9)
+        ax.grid(True, alpha=0.3)
+    fig.colorbar(sc, ax=axes, label="95 % bound of the tool position [mm]")
+    fig.suptitle("Where the calibrated robot can be trusted: predicted tool position uncertainty", fontsize=10)
+    return _save(fig, path)

@@ -37,12 +37,14 @@ VERIFICATION_FIGURE = "verification.png"  # calib verify and the report
 MARKER_ERRORS_FIGURE = "errors-per-marker.png"
 HISTOGRAM_FIGURE = "error-histogram.png"
 RESIDUALS_FIGURE = "residuals.png"
+UNCERTAINTY_FIGURE = "uncertainty.png"  # the report's workspace map of the predicted uncertainty
 FIGURES = {  # file -> what it shows
     SAMPLES_FIGURE: "the sampled configurations",
     VERIFICATION_FIGURE: "error per verification pose",
     MARKER_ERRORS_FIGURE: "error per marker and pose",
     HISTOGRAM_FIGURE: "histogram of the verification errors",
     RESIDUALS_FIGURE: "calibration residuals per marker",
+    UNCERTAINTY_FIGURE: "predicted tool position uncertainty over the workspace",
 }
 
 

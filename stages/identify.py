@@ -4,40 +4,46 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from calibcli.artifacts import write_yaml
 from calibcli.errors import CalibError
-from calibcli.estimation import fit
+from calibcli.estimation import Problem, fit
 from calibcli.gravity import cell_gravity_torques
-from calibcli.identifiability import analyse
+from calibcli.identifiability import DEFAULT_TOL, analyse
 from calibcli.kinds import Campaign, TrackerPoints
 from calibcli.measurements import MeasurementSet, load_measurements
+from calibcli.model_choice import WITHIN, Candidate, Choice, Geometry, choose_model
 from calibcli.run import IDENTIFIED, MODEL, RunContext, load_context, measurement_path
 from calibcli.se3 import exp6, matrix_to_rpy
 from calibcli.solvers import make_solver
-from calibcli.terms import joint_inputs, model_terms, select_groups
+from calibcli.terms import PLACEMENTS, joint_inputs, joint_terms, model_name, model_terms, select_groups
 
 log = logging.getLogger(__name__)
 
 WEAK = {"m": 1e-3, "rad": 1e-3}  # a geometric estimate with a larger standard error is flagged
+AUTO = "auto"  # the error model chosen by cross-validation
+PRUNED = 1e-2  # rank threshold of the pruned full-geometry candidate (weak directions held at nominal)
 
 
 @dataclass(frozen=True)
 class IdentifyOptions:
-    """How to identify: solver, error model, parameter groups, outlier rejection."""
+    """How to identify: solver, error model (or "auto"), parameter groups, outlier rejection."""
 
     solver: str = "gauss-newton"
-    model: str = "geometric"
+    model: str = AUTO
     fix: tuple[str, ...] = ()
     free: tuple[str, ...] = ()
     max_iterations: int | None = None
     tol: float = 1e-8
     reject_sigma: float = 5.0  # readings beyond this many robust sigmas are rejected; 0 = keep all
     max_rounds: int = 6
+    prune: float = DEFAULT_TOL  # rank threshold: parameters weaker than this are held at nominal
+    folds: int = 5  # cross-validation folds of the automatic model choice
+    cv_seed: int = 0
 
 
 @dataclass
@@ -64,9 +70,33 @@ def _check_data(ctx: RunContext, data: MeasurementSet, campaign: Campaign, n_fre
                          f"{2 * n_free} recommended (twice the parameters)", data.path)
 
 
-def tracker_campaign(ctx: RunContext, data: MeasurementSet, terms: tuple[str, ...]) -> Campaign:
+class RowInputs:
+    """The joint terms' per-row inputs of a calibration set, gravity torques computed once."""
+
+    def __init__(self, ctx: RunContext, data: MeasurementSet):
+        self.ctx, self.data = ctx, data
+        self._tau: np.ndarray | None = None
+
+    def torques(self, Q: np.ndarray) -> np.ndarray:
+        if self._tau is None:
+            self._tau = cell_gravity_torques(self.ctx, self.data.Q)
+        return self._tau
+
+    def __call__(self, terms: tuple[str, ...]) -> dict:
+        return joint_inputs(terms, self.data.Q, self.data.direction, self.torques)
+
+    def applicable(self) -> tuple[str, ...]:
+        """The joint terms these rows can tell apart from zero (no torques, no motion: no term)."""
+        out = []
+        for t in joint_terms():
+            given = self((t.name,))
+            if t.name in given and (given[t.name] is None or np.any(np.abs(given[t.name]) > 1e-12)):
+                out.append(t.name)
+        return tuple(out)
+
+
+def tracker_campaign(ctx: RunContext, data: MeasurementSet, inputs: dict) -> Campaign:
     """The calibration rows as measurement kinds, with the inputs of the active joint terms."""
-    inputs = joint_inputs(terms, data.Q, data.direction, lambda Q: cell_gravity_torques(ctx, Q))
     return Campaign([TrackerPoints(data.poses, data.Q, data.P, inputs, ctx.model.marker_names,
                                    ctx.nominal_markers())])
 
@@ -87,32 +117,83 @@ def candidate_parameters(ctx: RunContext, campaign: Campaign, opts: IdentifyOpti
     return robot + [model.n_params + k for k in range(len(campaign.unknowns))]
 
 
-def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> IdentifyResult:
-    """Estimate the free parameters from a calibration set; returns the document it writes."""
-    t0 = time.time()
+def setup(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions, inputs: RowInputs) -> Problem:
+    """The campaign of an error model, its start (registered base, estimated unknown markers) and free set."""
     try:
         terms = model_terms(opts.model)
-        solver = make_solver(opts.solver, opts.max_iterations, opts.tol)
-    except ValueError as exc:
-        raise CalibError(str(exc)) from None
-    campaign = tracker_campaign(ctx, data, terms)
-    try:
+        campaign = tracker_campaign(ctx, data, inputs(terms))
         candidates = candidate_parameters(ctx, campaign, opts)
     except ValueError as exc:
         raise CalibError(str(exc)) from None
     _check_data(ctx, data, campaign, len(candidates))
-
-    # initial guess: registered base, nominal robot, unknown markers estimated
-    nominal = ctx.nominal_markers()
-    model, theta, own = campaign.start(ctx.model, ctx.model.zero_theta(np.nan_to_num(nominal)))
-    T0 = model.placements[0].origin
+    model, theta, own = campaign.start(ctx.model, ctx.model.zero_theta(np.nan_to_num(ctx.nominal_markers())))
     params = list(model.parameters) + campaign.unknowns
     _, J0 = campaign.residuals(model, theta, own, campaign.all_readings())
-    rank = analyse(J0, params, candidates)
-    free = list(rank.kept)
-    unidentifiable = [i for i in candidates if i not in rank.kept]
+    return Problem(campaign, model, theta, own, params, candidates, analyse(J0, params, candidates, opts.prune))
 
-    f = fit(model, campaign, theta, own, free, solver, opts.reject_sigma, opts.max_rounds, source=data.path)
+
+def _solver(opts: IdentifyOptions):
+    try:
+        return make_solver(opts.solver, opts.max_iterations, opts.tol)
+    except ValueError as exc:
+        raise CalibError(str(exc)) from None
+
+
+def choose(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions, inputs: RowInputs) -> Choice:
+    """Cross-validate the candidate models over the calibration poses (see calibcli.model_choice)."""
+    if opts.fix or opts.free:  # the user chose the groups: only the joint terms are chosen
+        geometries, nominal = [Geometry("given", opts.fix, opts.free, opts.prune)], None
+    else:
+        robot = tuple(PLACEMENTS.groups)
+        nominal = Geometry("nominal", fix=robot)
+        geometries = [Geometry("full", prune=opts.prune), Geometry("full-pruned", prune=PRUNED),
+                      Geometry("offsets", free=("offsets",))]
+    _solver(opts)  # a bad solver name fails before any work
+
+    def make(c: Candidate) -> Problem:
+        problem = setup(ctx, data, replace(opts, model=c.model, fix=c.fix, free=c.free, prune=c.prune), inputs)
+        if opts.folds < 2 or opts.folds > len(data.poses):
+            raise CalibError(f"--folds {opts.folds} must be between 2 and the {len(data.poses)} poses", data.path)
+        return problem
+    return choose_model(make, geometries, inputs.applicable(), model_name, len(data.poses), opts.folds,
+                        opts.cv_seed, lambda: _solver(opts), opts.reject_sigma, opts.max_rounds, nominal)
+
+
+def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> IdentifyResult:
+    """Estimate the free parameters from a calibration set; returns the document it writes.
+
+    With model "auto" the error model and groups are chosen by cross-validation first.
+    """
+    t0 = time.time()
+    inputs = RowInputs(ctx, data)
+    choice = None
+    if opts.model == AUTO:
+        choice = choose(ctx, data, opts, inputs)
+        c = choice.chosen
+        opts = replace(opts, model=c.model, fix=c.fix, free=c.free, prune=c.prune)
+    solver = _solver(opts)
+    problem = setup(ctx, data, opts, inputs)
+    result = solve(ctx, data, opts, problem, solver)
+    if choice is not None:
+        result.doc["model_choice"] = {
+            "method": f"{choice.folds}-fold cross-validation over the calibration poses (seed {choice.seed}); "
+                      f"the simplest candidate within {WITHIN:g} standard errors of the best wins",
+            "folds": choice.folds, "seed": choice.seed, "chosen": choice.chosen.name, "why": choice.why,
+            "candidates": [s.row() for s in choice.scores]}
+    result.doc["timing"] = {"seconds": round(time.time() - t0, 4)}
+    return result
+
+
+def solve(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions, problem: Problem, solver) -> IdentifyResult:
+    """Fit a prepared problem and write up identified.yaml's document."""
+    t0 = time.time()
+    campaign, model, rank, params = problem.campaign, problem.model, problem.rank, problem.params
+    T0 = model.placements[0].origin
+    free = problem.free
+    unidentifiable = [i for i in problem.candidates if i not in rank.kept]
+
+    f = fit(model, campaign, problem.theta, problem.own, free, solver, opts.reject_sigma, opts.max_rounds,
+            source=data.path)
     theta, own = f.theta, f.own
     std = np.sqrt(np.clip(np.diag(f.cov), 0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -164,7 +245,7 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
         "solver": {"name": solver.name, "iterations": f.iterations, "stopping": f.last.reason,
                    "tolerance": opts.tol, "iteration_cap": solver.max_iterations, "rounds": f.rounds,
                    "final_cost": float(f.last.cost), "per_round": f.per_round},
-        "groups": {"fix": list(opts.fix), "free": list(opts.free)},
+        "groups": {"fix": list(opts.fix), "free": list(opts.free), "prune": opts.prune},
         "data": {"set": "calibration", "poses": len(data.poses), "readings": campaign.n_readings,
                  "used": int(sum(a.sum() for a in active)), "rejected": n_rejected,
                  "reject_sigma": opts.reject_sigma},
@@ -176,6 +257,7 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
         "parameters": entries,
         "correlation": {"parameters": [params[i].name for i in free],
                         "matrix": np.round(np.nan_to_num(corr), 4)},
+        "covariance": {"parameters": [params[i].name for i in free], "matrix": f.cov},
         "high_correlations": high,
         "rejected_readings": rejected_list,
         "timing": {"seconds": round(time.time() - t0, 4)},

@@ -1,4 +1,8 @@
-"""`calib predict`: where the calibrated robot really puts its markers and tool, per joint row."""
+"""`calib predict`: where the calibrated robot really puts its markers and tool, per joint row.
+
+Each position comes with its 95 % bound (<marker>_u95, tool_u95 [m]): the radius within which
+the true position lies with 95 % probability given the identified parameters' covariance.
+"""
 
 from __future__ import annotations
 
@@ -64,6 +68,7 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
         prev, prev_d = q, D[i]
     T = robot.tool_frames(Q, D)  # once: the markers ride on these frames
     P = robot.model.points_at(robot.theta, T)
+    U, U_tool = robot.bounds(Q, D)
     out_frame = pd.DataFrame({"pose": frame["pose"].astype(str) if "pose" in frame.columns else
                               [f"p{i + 1:04d}" for i in range(len(Q))]})
     for j, m in enumerate(ctx.model.marker_names):
@@ -74,8 +79,12 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
     quats = np.array([_quaternion(t[:3, :3]) for t in T]) if len(T) else np.zeros((0, 4))
     for c, name in enumerate(("qw", "qx", "qy", "qz")):
         out_frame[f"tool_{name}"] = quats[:, c]
+    for j, m in enumerate(ctx.model.marker_names):
+        out_frame[f"{m}_u95"] = U[:, j]
+    out_frame["tool_u95"] = U_tool
     path = out or run / PREDICTIONS
     write_csv(path, "calib/predictions", out_frame,
               {"model": run / MODEL, "identified": run / IDENTIFIED, "joints": joints_file},
-              {"frame": "tracker", "tool_link": ctx.cell.tool_link})
+              {"frame": "tracker", "tool_link": ctx.cell.tool_link,
+               "u95": "95 % bound [m] of each predicted position from the identified parameters' covariance"})
     return PredictResult(path, len(Q))

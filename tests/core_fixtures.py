@@ -81,8 +81,11 @@ def sim_run(run: Path, cell: Path = UR10E_CELL, poses: int = 90, vposes: int = 0
 
 
 def identify(run: Path, **opts: Any):
+    """run_identify with the geometric model unless told (the automatic choice is tested apart: it
+    costs a cross-validation per call)."""
     from stages.identify import IdentifyOptions, run_identify
 
+    opts.setdefault("model", "geometric")
     return run_identify(run, IdentifyOptions(**opts))
 
 

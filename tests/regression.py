@@ -88,7 +88,7 @@ def figures(case: Case) -> dict:
         ver_set = load_measurements(run / "measurements/verification.csv", joints, markers, "")
         opts = IdentifyOptions(**case.identify)
         res = identify(ctx, cal_set, opts)
-        robot = CalibratedRobot(ctx, ctx.model.with_base(res.tracker_to_base), res.theta, model_terms(opts.model))
+        robot = CalibratedRobot(ctx, ctx.model.with_base(res.tracker_to_base), res.theta, model_terms(res.doc["model"]))
         ver = evaluate(ctx, robot, ver_set)
         out = {
             "identifiable": names,

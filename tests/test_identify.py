@@ -102,7 +102,7 @@ def test_solvers_agree(base):
     Q = random_poses(ctx, 50, seed=99)
 
     def predictions(solver, **kw):
-        res = identify_data(ctx, data, IdentifyOptions(solver=solver, **kw))
+        res = identify_data(ctx, data, IdentifyOptions(solver=solver, model="geometric", **kw))
         return res, ctx.model.with_base(res.tracker_to_base).markers(res.theta, Q)
 
     ref_res, ref = predictions("gauss-newton")
@@ -138,7 +138,7 @@ def test_outliers_are_rejected(tmp_path):
     assert prediction_error(run).mean() < 0.06e-3
     # --reject-sigma 0 keeps every reading: the glitches then spoil the fit
     ctx, data = load_data(run)
-    kept = identify_data(ctx, data, IdentifyOptions(reject_sigma=0)).doc
+    kept = identify_data(ctx, data, IdentifyOptions(model="geometric", reject_sigma=0)).doc
     assert kept["rejected_readings"] == [] and kept["data"]["rejected"] == 0
     assert kept["residuals"]["max"] > 3e-3
     assert kept["residuals"]["rms"] > 3 * doc["residuals"]["rms"]
@@ -222,7 +222,7 @@ def test_free_offsets_cli(tmp_path):
 
 def test_fix_groups(base):
     ctx, data = load_data(base)
-    res = identify_data(ctx, data, IdentifyOptions(fix=("markers",)))
+    res = identify_data(ctx, data, IdentifyOptions(model="geometric", fix=("markers",)))
     doc = res.doc
     pts = ctx.nominal_markers()
     for j, m in enumerate(ctx.model.marker_names):
@@ -260,7 +260,7 @@ def test_compliance_recovered(tmp_path):
     assert prediction_error(run).mean() < 0.06e-3
     # the same data without the compliance term leaves a much larger residual
     ctx, data = load_data(run)
-    rigid = identify_data(ctx, data, IdentifyOptions())
+    rigid = identify_data(ctx, data, IdentifyOptions(model="geometric"))
     assert rigid.doc["residuals"]["rms"] > 1.5 * doc["residuals"]["rms"]
 
 

@@ -60,7 +60,7 @@ def test_columns_and_values(tmp_path, geometric):
     header, out = predict(geometric, joints_file(tmp_path / "q.csv", ctx, Q, poses=[f"x{i}" for i in range(12)]))
     markers = list(ctx.model.marker_names)
     expected = ["pose"] + [f"{m}_{a}" for m in markers for a in "xyz"] + \
-        [f"tool_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+        [f"tool_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")] + [f"{m}_u95" for m in markers] + ["tool_u95"]
     assert list(out.columns) == expected
     assert list(out["pose"]) == [f"x{i}" for i in range(12)]
     assert header["schema"] == "calib/predictions" and header["frame"] == "tracker"

@@ -60,8 +60,7 @@ class TrackerPoints(MeasurementKind):
     def residuals(self, model: KinematicModel, theta: np.ndarray, own: np.ndarray,
                   active: np.ndarray) -> ResidualBlock:
         mask = self._mask(active)
-        pred = model.markers(theta, self.Q, self.inputs)
-        J = model.jacobian(theta, self.Q, self.inputs)
+        pred, J = model.markers_and_jacobian(theta, self.Q, self.inputs)
         return ResidualBlock((self.P - pred)[mask].ravel(), J[mask].reshape(-1, J.shape[-1]),
                              np.zeros((3 * int(mask.sum()), 0)))
 
