@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .artifacts import read_yaml
+from .artifacts.identified import Identified
 from .errors import CalibError
 from .kinematics import KinematicModel
 from .run import IDENTIFIED, RunContext
@@ -52,24 +52,45 @@ class CalibratedRobot:
         """Predicted tool_link poses in the tracker frame, (N, 4, 4)."""
         return self.model.tool_frames(self.theta, Q, self.inputs(Q, direction))
 
+    def predict(self, Q: np.ndarray, direction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Marker positions (N, M, 3) and tool_link poses (N, 4, 4), tracker frame, full model.
+
+        Without `direction` the rows are taken in visiting order: each joint's approach side is the
+        sign of its last motion (what a backlash term needs), as `calib predict` does.
+        """
+        Q = np.atleast_2d(np.asarray(Q, float))
+        if direction is None:
+            direction = visiting_directions(Q)
+        T = self.tool_frames(Q, direction)  # once: the markers ride on these frames
+        return self.model.points_at(self.theta, T), T
+
+
+def visiting_directions(Q: np.ndarray) -> np.ndarray:
+    """Approach side of every joint for rows visited in order (0 while unknown)."""
+    from .measurements import approach_directions
+
+    D = np.zeros_like(Q)
+    prev, prev_d = None, None
+    for i, q in enumerate(Q):
+        D[i] = approach_directions(prev, prev_d, q)
+        prev, prev_d = q, D[i]
+    return D
+
 
 def load_calibrated(ctx: RunContext, path: Path | None = None) -> CalibratedRobot:
     path = path or ctx.run / IDENTIFIED
-    doc = read_yaml(path, "calib/identified", rerun=f"calib identify {ctx.run}")
-    try:
-        T = np.array(doc["tracker_to_base"]["matrix"], float)
-        theta = np.array(doc["theta"], float)
-        terms = model_terms(str(doc["model"]))
-    except (KeyError, TypeError, ValueError):
-        raise CalibError(f"lacks a valid tracker_to_base, theta or model; rerun `calib identify {ctx.run}`", path) from None
+    ident = Identified.read(path, rerun=Identified.remake(ctx.run))
+    T = np.array(ident.tracker_to_base["matrix"], float)
+    theta = np.array(ident.theta, float)
+    terms = model_terms(ident.model)
     if T.shape != (4, 4) or theta.shape != (ctx.model.n_params,) or not np.all(np.isfinite(theta)):
         raise CalibError(f"does not fit this run's model ({ctx.model.n_params} parameters); rerun "
                          f"`calib identify {ctx.run}`", path)
     free, cov = None, None
-    if isinstance(doc.get("covariance"), dict):
+    if isinstance(ident.covariance, dict):
         try:
-            names = list(doc["covariance"]["parameters"])
-            C = np.array(doc["covariance"]["matrix"], float).reshape(len(names), len(names))
+            names = list(ident.covariance["parameters"])
+            C = np.array(ident.covariance["matrix"], float).reshape(len(names), len(names))
         except (KeyError, TypeError, ValueError):
             raise CalibError(f"has an unreadable covariance; rerun `calib identify {ctx.run}`", path) from None
         robot = [k for k, n in enumerate(names) if n in ctx.model.parameters_by_name]
