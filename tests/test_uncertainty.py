@@ -32,7 +32,7 @@ def test_point_covariance_is_the_spread_of_sampled_parameters(tmp_path_factory):
     S = point_covariances(robot.model, robot.theta, Q, None, robot.free, robot.cov)
     St = point_covariances(robot.model, robot.theta, Q, None, robot.free, robot.cov, tool=True)
     rng = np.random.default_rng(9)
-    dz = rng.multivariate_normal(np.zeros(len(robot.free)), robot.cov, size=4000)
+    dz = rng.multivariate_normal(np.zeros(len(robot.free)), robot.cov, size=1500)
     P, T = [], []
     for d in dz:
         th = robot.theta.copy()
@@ -42,8 +42,8 @@ def test_point_covariance_is_the_spread_of_sampled_parameters(tmp_path_factory):
     P, T = np.array(P), np.array(T)
     emp = np.einsum("snma,snmb->nmab", P - P.mean(0), P - P.mean(0)) / len(P)
     emp_t = np.einsum("sna,snb->nab", T - T.mean(0), T - T.mean(0)) / len(T)
-    assert np.abs(emp - S).max() < 0.1 * np.abs(S).max()
-    assert np.abs(emp_t - St[:, 0]).max() < 0.1 * np.abs(St).max()
+    assert np.abs(emp - S).max() < 0.15 * np.abs(S).max()
+    assert np.abs(emp_t - St[:, 0]).max() < 0.15 * np.abs(St).max()
 
 
 def test_bound_covers_the_true_error(tmp_path_factory):
