@@ -83,6 +83,14 @@ def test_pip_install_and_wheel_in_a_fresh_venv(tmp_path, wheelhouse, source):
                  ["measure", run, "--driver", "sim", "--set", "verification", "--restart"],
                  ["identify", run], ["verify", run], ["export-urdf", run]):
         _run([calib, *args], tmp_path)
+    for fmt in ("ur", "xacro", "tf"):
+        _run([calib, "export-urdf", run, "--format", fmt], tmp_path)
     for name in ("model.yaml", "samples.csv", "selection.csv", "measurements/calibration.csv",
-                 "identified.yaml", "verification.yaml", "calibrated.urdf", "report/index.html"):
+                 "identified.yaml", "verification.yaml", "calibrated.urdf", "report/index.html",
+                 "ur_kinematics.yaml", "calibration.xacro", "tracker_tf.yaml"):
         assert (run / name).is_file(), name
+    # the Python API from the installed package
+    shape = _run([venv / "bin" / "python", "-c", "import sys; from calibcli.api import open_run; "
+                  "m, t = open_run(sys.argv[1]).predict([[0.1] * 6, [0.2] * 6]); print(m.shape, t.shape)", run],
+                 tmp_path)
+    assert shape.split() == ["(2,", "7,", "3)", "(2,", "4,", "4)"]
