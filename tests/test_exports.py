@@ -423,3 +423,27 @@ def test_compliance_is_left_out_and_predict_named(tmp_path):
     identify(run, model="geometric+compliance")
     out = export(run, "ur")
     assert "compliance was identified" in out and "geometric model only" in out and "calib predict" in out
+
+
+def test_ur_tool_correction_is_printed_and_exact(tmp_path):
+    """With the marker points held at the cell's values, identify corrects the fixed flange joint,
+    which ur_description's file cannot hold: the export prints the transform, and the description
+    with that transform between tool_link and the tool reproduces the predictions."""
+    run = sim_run(tmp_path / "run", poses=60)
+    identify(run, fix=("markers",))
+    out = export(run, "ur")
+    assert "cannot hold" in out
+    line = next(s for s in out.splitlines() if s.strip().startswith("xyz="))
+    xyz, rpy = ([float(v) for v in part.split('"')[1].split()] for part in line.split("rpy="))
+    C = urdf_origin(*xyz, *rpy)
+    assert np.linalg.norm(C[:3, 3]) > 1e-5  # a real correction
+    kin = yaml.safe_load((run / "ur_kinematics.yaml").read_text())["kinematics"]
+    ctx, Q, pred = predictions(run)
+    frames = []
+    for q in Q:
+        T = np.eye(4)
+        for key, qk in zip(UR_KEYS, q):
+            e = kin[key]
+            T = T @ urdf_origin(e["x"], e["y"], e["z"], e["roll"], e["pitch"], e["yaw"]) @ turn_z(qk)
+        frames.append(T @ ctx.urdf.joints["flange_joint"].origin @ C)
+    assert np.abs(markers_from(run, np.array(frames)) - pred).max() < TOL
