@@ -11,6 +11,7 @@ import yaml
 
 from .dh import DhRow, dh_to_urdf
 from .errors import CalibError
+from .fixed_points import FixedPointSet, parse_fixed_points
 from .schemas import validate
 from .se3 import transform
 
@@ -52,6 +53,8 @@ class Cell:
     tracker_pose: np.ndarray
     gravity: np.ndarray
     raw: dict[str, Any] = field(repr=False)
+    fixed_points: FixedPointSet = field(default_factory=lambda: FixedPointSet({}, (), {}))
+    dynamics: str | None = None  # robot.dynamics: a shipped name or a resolved path (calibcli/dynamics.py)
 
 
 def _pose(d: dict | None) -> np.ndarray:
@@ -153,6 +156,12 @@ def load_cell(path: str | Path) -> Cell:
         raise CalibError(f"noise {noise} m per axis is over 1 cm: give metres, not millimetres",
                          path, "field tracker.noise")
     obstacles = tuple(_obstacle(i, d, base, path) for i, d in enumerate(raw.get("obstacles", [])))
+    fixed = parse_fixed_points(raw, list(markers), path)
+    dynamics = None
+    if "dynamics" in robot:
+        from .dynamics import resolve_dynamics
+
+        dynamics = resolve_dynamics(robot["dynamics"], base, path)
     return Cell(
         path=path, name=name, base_link=robot["base_link"], tool_link=robot["tool_link"],
         urdf_path=urdf_path, urdf_text=urdf_text, srdf_path=srdf, joints=joints, ranges=ranges,
@@ -161,4 +170,5 @@ def load_cell(path: str | Path) -> Cell:
         sampling=dict(raw.get("sampling", {})), workspace=dict(raw.get("workspace", {})),
         tracker_noise=noise, tracker_pose=_pose(tracker.get("pose")),
         gravity=np.asarray(raw.get("gravity", (0.0, 0.0, -9.81)), dtype=float), raw=raw,
+        fixed_points=fixed, dynamics=dynamics,
     )

@@ -2,7 +2,8 @@
 
 Columns: pose, kind (measure|approach), status, time, q_<joint>..., <marker>_x/_y/_z...
 (tracker frame, blank when not seen), <marker>_std (spread [m], optional), dir_<joint>
-(sign of the joint's last motion: -1, 0 = unknown or no motion, +1).
+(sign of the joint's last motion: -1, 0 = unknown or no motion, +1); in a cell with fixed points
+also `point`: the fixed point the tool point sat in (blank on a tracker row).
 """
 
 from __future__ import annotations
@@ -48,14 +49,15 @@ class Reading:
     std: np.ndarray | None = None  # (M,) spread of each marker over the reading [m]
     kind: str = "measure"
     message: str = ""
+    point: str = ""  # the fixed point the tool point sat in (a fixed-point row), else blank
 
 
-def columns(joints: list[str], markers: list[str]) -> list[str]:
+def columns(joints: list[str], markers: list[str], points: bool = False) -> list[str]:
     cols = ["pose", "kind", "status", "time"] + [f"q_{j}" for j in joints]
     for m in markers:
         cols += [f"{m}_x", f"{m}_y", f"{m}_z"]
-    cols += [f"{m}_std" for m in markers] + [f"dir_{j}" for j in joints] + ["message"]
-    return cols
+    cols += [f"{m}_std" for m in markers] + [f"dir_{j}" for j in joints]
+    return cols + (["point"] if points else []) + ["message"]
 
 
 def _fmt(v: float) -> str:
@@ -69,17 +71,18 @@ class MeasurementLog:
     path: Path
     joints: list[str]
     markers: list[str]
+    points: bool = False  # the file has a `point` column (the cell has fixed points)
     done: dict[str, str] = field(default_factory=dict)  # pose id -> status of rows on disk
     last_q: np.ndarray | None = None
     last_dir: np.ndarray | None = None
 
     @classmethod
     def open(cls, path: Path, joints: list[str], markers: list[str], header: dict,
-             restart: bool = False) -> "MeasurementLog":
+             restart: bool = False, points: bool = False) -> "MeasurementLog":
         """Create the file (header + column names, atomically) or resume an existing one."""
-        log = cls(Path(path), list(joints), list(markers))
+        log = cls(Path(path), list(joints), list(markers), points)
         if restart or not log.path.exists():
-            text = csv_header_text(header) + ",".join(columns(joints, markers)) + "\n"
+            text = csv_header_text(header) + ",".join(columns(joints, markers, points)) + "\n"
             atomic_write_text(log.path, text)
             return log
         log._resume(header)
@@ -100,7 +103,7 @@ class MeasurementLog:
             raise CalibError("was started from another plan (the selection changed since); "
                              "use --restart to measure the new plan", self.path)
         lines = body.strip().splitlines()
-        if not lines or lines[0].split(",") != columns(self.joints, self.markers):
+        if not lines or lines[0].split(",") != columns(self.joints, self.markers, self.points):
             raise CalibError("its columns do not match the model's joints and markers; use --restart", self.path)
         frame = read_frame(self.path, body, self.joints, self.markers)
         self.done = dict(zip(frame["pose"], frame["status"]))
@@ -117,7 +120,8 @@ class MeasurementLog:
         std = r.std if r.std is not None else np.full(len(self.markers), np.nan)
         cells = [r.pose, r.kind, r.status, f"{r.time:.6f}"] + [_fmt(v) for v in r.q]
         cells += [_fmt(v) for v in np.asarray(r.markers, float).ravel()]
-        cells += [_fmt(v) for v in std] + [f"{int(v)}" for v in d] + [r.message.replace(",", ";").replace("\n", " ")]
+        cells += [_fmt(v) for v in std] + [f"{int(v)}" for v in d] + ([r.point] if self.points else [])
+        cells += [r.message.replace(",", ";").replace("\n", " ")]
         with open(self.path, "a", encoding="utf-8", newline="\n") as f:
             f.write(",".join(cells) + "\n")
             f.flush()
@@ -135,8 +139,10 @@ def read_frame(path: Path, body: str, joints: list[str], markers: list[str]):
     """Parse a measurement body, refusing rows with text or NaN where numbers are due."""
     import pandas as pd
 
-    frame = pd.read_csv(io.StringIO(body), dtype={"pose": str, "kind": str, "status": str, "message": str},
-                        keep_default_na=False, na_values={c: [""] for c in columns(joints, markers)[3:]})
+    numeric = columns(joints, markers)[3:]  # a blank "point" stays text
+    frame = pd.read_csv(io.StringIO(body), dtype={"pose": str, "kind": str, "status": str, "message": str,
+                                                  "point": str},
+                        keep_default_na=False, na_values={c: [""] for c in numeric})
     need = ["q_" + j for j in joints] + [f"{m}_{c}" for m in markers for c in "xyz"]
     for col in need:
         if col not in frame.columns:
@@ -161,6 +167,12 @@ class MeasurementSet:
     P: np.ndarray  # (N, M, 3), NaN where not seen
     direction: np.ndarray  # (N, nj)
     std: np.ndarray  # (N, M) NaN when unknown
+    points: tuple[str, ...] = ()  # per row: the fixed point of a fixed-point row, "" for a tracker row
+
+    @property
+    def fixed_rows(self) -> np.ndarray:
+        """Which rows put the tool point into a fixed point."""
+        return np.array([bool(p) for p in self.points], bool) if self.points else np.zeros(len(self.poses), bool)
 
     @property
     def n_readings(self) -> int:
@@ -197,4 +209,5 @@ def load_measurements(path: Path, joints: list[str], markers: list[str], rerun: 
         raise CalibError(f"marker {markers[k]} is partly blank or infinite: give all three coordinates, or "
                          "leave all three blank when it was not seen", path,
                          f"pose {frame['pose'].iloc[row]}, column {markers[k]}_{axis}")
-    return MeasurementSet(path, header, list(frame["pose"]), Q, P, np.nan_to_num(D), S)
+    points = tuple(str(p).strip() for p in frame["point"]) if "point" in frame.columns else ()
+    return MeasurementSet(path, header, list(frame["pose"]), Q, P, np.nan_to_num(D), S, points)

@@ -54,8 +54,11 @@ class SimTruth:
 
 def cell_gravity_torques(ctx: RunContext, Q: np.ndarray) -> np.ndarray:
     """Gravity torques of the run's robot with its measurement tool, at each configuration."""
+    from .dynamics import with_dynamics
+
     c = ctx.cell
-    return gravity_torques(ctx.urdf.text, c.base_link, c.tool_link, list(ctx.model.joint_names), Q,
+    text = with_dynamics(ctx.urdf.text, c.dynamics, ctx.urdf.path)  # robot.dynamics: inertials the URDF lacks
+    return gravity_torques(text, c.base_link, c.tool_link, list(ctx.model.joint_names), Q,
                            c.gravity, c.tool_mass, c.tool_com)
 
 

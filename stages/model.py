@@ -115,7 +115,8 @@ def run_model(run: Path, cell_path: Path, seed: int = 0, configurations: int = 6
     }
     if cell.urdf_path is None:
         atomic_write_text(urdf_file, cell.urdf_text)
-    path = write_yaml(run / MODEL, "calib/model", body, {"cell": cell.path, "urdf": urdf_file})
+    inputs = {"cell": cell.path, "urdf": urdf_file} | ({"dynamics": Path(cell.dynamics)} if cell.dynamics else {})
+    path = write_yaml(run / MODEL, "calib/model", body, inputs)
     log.info("model: %d of %d geometric parameters identifiable", len(kept), len(geometric))
     return ModelResult(path, model, result, dict(counts))
 
