@@ -35,7 +35,10 @@ def resolve_dynamics(value: str, base: Path, cell_path: Path) -> str:
 
 @lru_cache(maxsize=8)
 def load_dynamics(path: str) -> dict[str, dict]:
-    """link -> {mass [kg], com [m], inertia [ixx, iyy, izz, ixy, ixz, iyz] kg m^2} from a dynamics file."""
+    """link -> {mass [kg], com [m], inertia [ixx, iyy, izz, ixy, ixz, iyz] kg m^2, optional} from a dynamics file.
+
+    An `optional: true` link (a gripper) may be missing from the URDF; any other missing link is an error.
+    """
     try:
         doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     except (OSError, yaml.YAMLError) as exc:
@@ -56,7 +59,8 @@ def load_dynamics(path: str) -> dict[str, dict]:
                              "(ixx iyy izz ixy ixz iyz) [kg m^2]", path, where)
         if np.abs(com).max() > 2.0:
             raise CalibError(f"com {com.tolist()} is over 2 m from the link frame: give metres", path, where)
-        links[str(name)] = {"mass": float(mass), "com": com, "inertia": inertia}
+        links[str(name)] = {"mass": float(mass), "com": com, "inertia": inertia,
+                            "optional": bool(entry.get("optional", False))}
     return links
 
 
@@ -70,6 +74,8 @@ def with_dynamics(urdf_text: str, path: str | None, urdf_path: str = "URDF") -> 
     root = ET.fromstring(urdf_text)
     by_name = {link.get("name"): link for link in root.findall("link")}
     for name, entry in links.items():
+        if name not in by_name and entry["optional"]:
+            continue  # e.g. the Panda's hand on an arm without it
         if name not in by_name:
             raise CalibError(f"names link '{name}' that {urdf_path} does not have", path, f"field links.{name}")
         link = by_name[name]

@@ -94,7 +94,8 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
     header_meta: dict[str, Any] = {"plan": plan_info, "joints": joints, "markers": markers} | drv.meta()
     try:
         mlog = MeasurementLog.open(out, joints, markers,
-                                   measurement_header(out, driver, set_name, inputs, header_meta), restart=restart)
+                                   measurement_header(out, driver, set_name, inputs, header_meta), restart=restart,
+                                   points=not ctx.cell.fixed_points.empty)
     except BaseException:
         drv.close()
         raise
@@ -134,7 +135,7 @@ def _import(ctx: RunContext, cls, set_name: str, options: dict, out: Path, t0: f
         inputs = {"model": ctx.run / MODEL} | ({"source": source} if source and source.is_file() else {})
         header = measurement_header(out, cls.name, set_name, inputs,
                                     {"plan": {"source": "import"}, "joints": joints, "markers": markers} | drv.meta())
-        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True)
+        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True, points=not ctx.cell.fixed_points.empty)
         n = 0
         for reading in drv.readings([]):
             mlog.append(reading)

@@ -18,6 +18,7 @@ BUILTIN = {
     "csv": "calibcli.drivers.csvfile:CsvDriver",
     "rosbag": "calibcli.drivers.rosbag:RosbagDriver",
     "exec": "calibcli.drivers.bridge:ExecDriver",
+    "mukca": "calibcli.drivers.mukca:MukcaDriver",
 }
 
 
