@@ -81,12 +81,12 @@ def test_figures_follow_the_mukca_definition(tmp_path):
 def test_dynamics_file_gives_the_gravity_torques(tmp_path):
     """The Panda file's masses on a URDF without inertials: joint 2's torque with the arm stretched
     out horizontally is the sum of each link's mass times g times its centre's lever arm."""
-    from calibcli.dynamics import load_dynamics, resolve_dynamics, with_dynamics
-    from calibcli.gravity import gravity_torques
-
     import re
 
     from conftest import REPO
+
+    from calibcli.dynamics import load_dynamics, resolve_dynamics, with_dynamics
+    from calibcli.gravity import gravity_torques
 
     urdf = tmp_path / "panda.urdf"
     text = (REPO / "example_cell" / "panda" / "panda.urdf").read_text()
