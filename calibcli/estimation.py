@@ -66,12 +66,14 @@ def fit(model: KinematicModel, campaign: Campaign, theta: np.ndarray, own: np.nd
         per_round.append({"iterations": res.iterations, "stopping": res.reason,
                           "readings": int(sum(a.sum() for a in act)), "cost": float(res.cost)})
         z[free] = x
-        if reject_sigma <= 0 or rounds == max_rounds:  # every rejection is followed by a solve
+        if rounds == max_rounds:  # every rejection (or re-weighting) is followed by a solve
             break
         errs = campaign.errors(model, z[:P], z[P:])
         new_any = False
+        for kind, err, a in zip(campaign.kinds, errs, act):  # weights that follow an estimated noise
+            new_any |= kind.rescale(err, a)
         for k, (kind, err, a) in enumerate(zip(campaign.kinds, errs, act)):
-            if not a.any():
+            if reject_sigma <= 0 or not a.any() or not kind.rejectable:
                 continue
             sigma = np.median(err[a]) / CHI_MEDIAN[kind.reading_dim]
             new = a & (err > reject_sigma * sigma)

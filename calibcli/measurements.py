@@ -169,6 +169,13 @@ class MeasurementSet:
     std: np.ndarray  # (N, M) NaN when unknown
     points: tuple[str, ...] = ()  # per row: the fixed point of a fixed-point row, "" for a tracker row
 
+    def subset(self, rows: np.ndarray) -> "MeasurementSet":
+        """The same set restricted to `rows` (indices or a mask)."""
+        idx = np.flatnonzero(rows) if np.asarray(rows).dtype == bool else np.asarray(rows, int)
+        return MeasurementSet(self.path, self.header, [self.poses[i] for i in idx], self.Q[idx], self.P[idx],
+                              self.direction[idx], self.std[idx],
+                              tuple(self.points[i] for i in idx) if self.points else ())
+
     @property
     def fixed_rows(self) -> np.ndarray:
         """Which rows put the tool point into a fixed point."""

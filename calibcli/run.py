@@ -37,6 +37,7 @@ VERIFICATION_FIGURE = "verification.png"  # calib verify and the report
 MARKER_ERRORS_FIGURE = "errors-per-marker.png"
 HISTOGRAM_FIGURE = "error-histogram.png"
 RESIDUALS_FIGURE = "residuals.png"
+FIXED_POINTS_FIGURE = "fixed-points-{}.png"  # one per tool position: consistency before/after (calib verify)
 FIGURES = {  # file -> what it shows
     SAMPLES_FIGURE: "the sampled configurations",
     VERIFICATION_FIGURE: "error per verification pose",
@@ -63,9 +64,15 @@ def measurement_path(run: Path, set_name: str) -> Path:
     return run / MEASUREMENTS / f"{set_name}.csv"
 
 
+def fixed_points_figure(group: str) -> str:
+    """The figure of one tool position (or the cell's own fixed points) of `calib verify`."""
+    return FIXED_POINTS_FIGURE.format("".join(c if c.isalnum() or c in "-_." else "_" for c in group))
+
+
 def report_path(run: Path, name: str = REPORT_INDEX) -> Path:
-    """RUN/report/<name>: the report page, or one of FIGURES."""
-    if name != REPORT_INDEX and name not in FIGURES:
+    """RUN/report/<name>: the report page, one of FIGURES, or a tool position's figure."""
+    prefix, _, suffix = FIXED_POINTS_FIGURE.partition("{}")
+    if name != REPORT_INDEX and name not in FIGURES and not (name.startswith(prefix) and name.endswith(suffix)):
         raise ValueError(f"{name} is not a report file; add it to calibcli.run.FIGURES")
     return run / REPORT / name
 

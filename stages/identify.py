@@ -14,7 +14,8 @@ from calibcli.errors import CalibError
 from calibcli.estimation import fit
 from calibcli.gravity import cell_gravity_torques
 from calibcli.identifiability import analyse
-from calibcli.kinds import Campaign, TrackerPoints
+from calibcli.kinds import Campaign
+from calibcli.kinds.rows import measured_campaign
 from calibcli.measurements import MeasurementSet, load_measurements
 from calibcli.run import IDENTIFIED, MODEL, RunContext, load_context, measurement_path
 from calibcli.se3 import exp6, matrix_to_rpy
@@ -65,10 +66,8 @@ def _check_data(ctx: RunContext, data: MeasurementSet, campaign: Campaign, n_fre
 
 
 def tracker_campaign(ctx: RunContext, data: MeasurementSet, terms: tuple[str, ...]) -> Campaign:
-    """The calibration rows as measurement kinds, with the inputs of the active joint terms."""
-    inputs = joint_inputs(terms, data.Q, data.direction, lambda Q: cell_gravity_torques(ctx, Q))
-    return Campaign([TrackerPoints(data.poses, data.Q, data.P, inputs, ctx.model.marker_names,
-                                   ctx.nominal_markers())])
+    """The calibration rows as measurement kinds (tracker, fixed points), with the active joint terms' inputs."""
+    return measured_campaign(ctx, data, lambda Q, d: joint_inputs(terms, Q, d, lambda q: cell_gravity_torques(ctx, q)))
 
 
 def candidate_parameters(ctx: RunContext, campaign: Campaign, opts: IdentifyOptions) -> list[int]:

@@ -20,6 +20,7 @@ from calibcli.run import (
     VERIFICATION,
     VERIFICATION_FIGURE,
     RunContext,
+    fixed_points_figure,
     load_context,
     measurement_path,
     report_path,
@@ -86,13 +87,56 @@ def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> Verify
                              rerun=f"calib measure {run} --set verification")
     if len(data.poses) == 0:
         raise CalibError("holds no usable pose", vpath)
-    doc = evaluate(ctx, cal, data, reregister)
-    e_nom = np.array([[np.nan if v is None else v for v in p["nominal"]] for p in doc["per_pose"]])
-    e_cal = np.array([[np.nan if v is None else v for v in p["calibrated"]] for p in doc["per_pose"]])
-    png = plot_errors(report_path(run, VERIFICATION_FIGURE), data.poses, e_nom, e_cal) if plot else None
-    if png is not None:
-        doc["plot"] = str(png.relative_to(run))
+    fixed = data.fixed_rows
+    png = None
+    if fixed.all():  # tracker-free: no marker position to compare, only the fixed points' figures
+        doc = {"poses": len(data.poses), "readings": len(data.poses), "markers": list(ctx.model.marker_names),
+               "model": "identified.yaml"}
+    else:
+        doc = evaluate(ctx, cal, data.subset(~fixed), reregister)
+        e_nom = np.array([[np.nan if v is None else v for v in p["nominal"]] for p in doc["per_pose"]])
+        e_cal = np.array([[np.nan if v is None else v for v in p["calibrated"]] for p in doc["per_pose"]])
+        tracked = [p for p, f in zip(data.poses, fixed) if not f]
+        png = plot_errors(report_path(run, VERIFICATION_FIGURE), tracked, e_nom, e_cal) if plot else None
+        if png is not None:
+            doc["plot"] = str(png.relative_to(run))
+    inputs = {"model": run / MODEL, "identified": run / IDENTIFIED, "measurements": vpath}
+    if fixed.any():
+        doc["fixed_points"], cal_path = _fixed_points(ctx, cal, data, plot)
+        if cal_path is not None:
+            inputs["calibration"] = cal_path
     doc["timing"] = {"seconds": round(time.perf_counter() - t0, 4)}
-    path = write_yaml(run / VERIFICATION, "calib/verification", doc,
-                      {"model": run / MODEL, "identified": run / IDENTIFIED, "measurements": vpath})
+    path = write_yaml(run / VERIFICATION, "calib/verification", doc, inputs)
     return VerifyResult(path, doc, png)
+
+
+def _fixed_points(ctx: RunContext, cal: CalibratedRobot, data: MeasurementSet, plot: bool) -> tuple[dict, Path | None]:
+    """Consistency and distortion per tool position, nominal vs calibrated, with a plot per position.
+
+    The calibration set's positions are listed too (marked fitted); the means are over held-out ones.
+    """
+    from calibcli.fixed_point_check import compare, plot_group
+
+    markers = list(ctx.model.marker_names)
+    start = np.where(np.isfinite(ctx.nominal_markers()), ctx.nominal_markers(), cal.model.marker_points(cal.theta))
+    theta0 = ctx.model.zero_theta(start)
+
+    def nominal(Q, D):
+        return ctx.model.markers(theta0, Q)
+
+    cpath = measurement_path(ctx.run, "calibration")
+    sets = [data]
+    if cpath.is_file():
+        train = load_measurements(cpath, list(ctx.model.joint_names), markers, rerun=f"calib measure {ctx.run}")
+        if train.fixed_rows.any():
+            sets.insert(0, train.subset(train.fixed_rows))
+    fitted = set(sets[0].points) if len(sets) > 1 else set()
+    both = MeasurementSet(data.path, data.header, sum((s.poses for s in sets), []), np.vstack([s.Q for s in sets]),
+                          np.vstack([s.P for s in sets]), np.vstack([s.direction for s in sets]),
+                          np.vstack([s.std for s in sets]), sum((tuple(s.points) for s in sets), ()))
+    out = compare(nominal, cal.markers, both.subset(both.fixed_rows), ctx.cell.fixed_points, markers, fitted)
+    for g in out["groups"]:
+        if plot:
+            png = plot_group(report_path(ctx.run, fixed_points_figure(g["group"])), g)
+            g["plot"] = str(png.relative_to(ctx.run))
+    return out, (cpath if len(sets) > 1 else None)

@@ -27,13 +27,32 @@ def command(
 
     res = run_verify(run, plot=plot, reregister=reregister)
     d = res.doc
-    rows = [[k, f"{1e3 * d['nominal'][k]:.4f}", f"{1e3 * d['calibrated'][k]:.4f}"] for k in ("mean", "rms", "median", "max")]
-    print_table(f"{res.path}: {d['poses']} poses, {d['readings']} marker readings (errors in mm)",
-                ["error", "nominal", "calibrated"], rows)
-    typer.echo(f"improvement: {d['improvement_percent']:.1f} % (1 - calibrated / nominal mean error, "
-               "the rate of Table I in Pascal et al.'s ROS calibration paper)")
+    if "nominal" in d:
+        rows = [[k, f"{1e3 * d['nominal'][k]:.4f}", f"{1e3 * d['calibrated'][k]:.4f}"]
+                for k in ("mean", "rms", "median", "max")]
+        print_table(f"{res.path}: {d['poses']} poses, {d['readings']} marker readings (errors in mm)",
+                    ["error", "nominal", "calibrated"], rows)
+        typer.echo(f"improvement: {d['improvement_percent']:.1f} % (1 - calibrated / nominal mean error, "
+                   "the rate of Table I in Pascal et al.'s ROS calibration paper)")
+    if "fixed_points" in d:
+        _fixed_points_table(res.path, d["fixed_points"])
     if res.plot:
         typer.echo(f"plot: {res.plot}")
     from stages.report import run_report  # the run's report page, now with the verification
 
     typer.echo(f"report: {run_report(run, plots=plot).path}")
+
+
+def _fixed_points_table(path: Path, fp: dict) -> None:
+    """Consistency / distortion per tool position, nominal and calibrated [mm]."""
+    def mm(v):
+        return "-" if v is None else f"{1e3 * v:.3f}"
+
+    rows = [[g["group"] + (" (fitted)" if g["fitted"] else ""), g["postures"],
+             f"{mm(g['nominal']['consistency'])} / {mm(g['nominal']['distortion'])}",
+             f"{mm(g['calibrated']['consistency'])} / {mm(g['calibrated']['distortion'])}"] for g in fp["groups"]]
+    m = fp["mean"]
+    rows.append(["mean of held-out", "", f"{mm(m['nominal']['consistency'])} / {mm(m['nominal']['distortion'])}",
+                 f"{mm(m['calibrated']['consistency'])} / {mm(m['calibrated']['distortion'])}"])
+    print_table(f"{path}: fixed points, consistency / distortion (mm)", ["tool position", "postures", "nominal",
+                                                                          "calibrated"], rows)

@@ -38,6 +38,9 @@ class MeasurementKind(ABC):
     name: ClassVar[str] = ""
     observes_base: ClassVar[bool] = True  # False: the tracker -> base placement is not observable
     reading_dim: ClassVar[int] = 3  # residual rows per reading
+    rejectable: ClassVar[bool] = True  # False: its readings are constraints, never rejected as outliers
+    #: a kind whose own unknowns this kind's residuals read (distances between fixed points), else None
+    unknowns_of: MeasurementKind | None = None
 
     @property
     @abstractmethod
@@ -77,6 +80,10 @@ class MeasurementKind(ABC):
     @abstractmethod
     def label(self, i: int) -> dict:
         """What identifies reading i in a report, e.g. {'pose': 'c003', 'marker': 'm1'}."""
+
+    def rescale(self, errors: np.ndarray, active: np.ndarray) -> bool:
+        """Re-estimate a noise level the weights depend on from the errors; True asks for another solve."""
+        return False
 
     def summary(self, errors: np.ndarray, active: np.ndarray, rejected: np.ndarray) -> dict:
         """Per-kind figures for identified.yaml's residuals (default: none)."""

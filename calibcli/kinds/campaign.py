@@ -63,7 +63,7 @@ class Campaign:
         """Stacked residual rows (n,) and Jacobian (n, P + K) over the active readings."""
         rs, Js = [], []
         K = len(own)
-        for k, sl, act in zip(self.kinds, self.own_slices, active):
+        for k, sl, act in zip(self.kinds, self.unknown_slices, active):
             b = k.residuals(model, theta, own[sl], act)
             if K == 0:
                 rs.append(b.r)
@@ -79,4 +79,10 @@ class Campaign:
         return np.concatenate(rs), np.concatenate(Js)
 
     def errors(self, model: KinematicModel, theta: np.ndarray, own: np.ndarray) -> list[np.ndarray]:
-        return [k.errors(model, theta, own[sl]) for k, sl in zip(self.kinds, self.own_slices)]
+        return [k.errors(model, theta, own[sl]) for k, sl in zip(self.kinds, self.unknown_slices)]
+
+    @property
+    def unknown_slices(self) -> list[slice]:
+        """The slice of own unknowns each kind reads: its own, or those of the kind it reads (unknowns_of)."""
+        return [self.own_slices[self.kinds.index(k.unknowns_of)] if k.unknowns_of is not None else sl
+                for k, sl in zip(self.kinds, self.own_slices)]
