@@ -72,6 +72,12 @@ class FixedPointSet:
     def empty(self) -> bool:
         return not self.points and not self.artefacts
 
+    @property
+    def play(self) -> float:
+        """The declared play [m per axis] of the tool point in its points (the smallest, when several)."""
+        plays = [a.play for a in self.artefacts.values()] + [p.play for p in self.points.values()]
+        return min(plays) if plays else DEFAULT_PLAY
+
     def find(self, name: str) -> FixedPoint | None:
         """The point of that name: declared, or `<position>/<point>` of an artefact (None: no such point)."""
         if name in self.points:

@@ -1,9 +1,14 @@
 """The identifiable (minimal) parameter set: column-pivoted QR in a fixed priority order.
 
-Columns are normalised, then taken in priority order (each parameter's rank class: base,
-points (markers, a measurement kind's unknowns), placements base-to-tip, joint terms); a column is kept when what is left of it after projecting out
-the kept ones exceeds `tol` (the largest possible pivot being 1). The order, not round-off,
-decides between equivalent parameters, so the set is the same on every machine.
+Columns are taken in priority order (each parameter's rank class: base, points (markers, a
+measurement kind's unknowns), placements base-to-tip, joint terms); a column is kept when what
+is left of it after projecting out the kept ones is resolvable: an error of RESOLUTION (1 mm,
+1 mrad) in it must move the measurements, beyond what the kept parameters absorb, by more than
+their noise (root-sum-square over every row: |r_i| * RESOLUTION >= noise), and the normalised
+leftover must exceed `tol` (round-off). So what decides is what the poses and the noise can
+resolve, not floating-point rank: a joint made non-parallel by a URDF's micro-radian rounding
+does not count. The order, not round-off, decides between equivalent parameters, so the set is
+the same on every machine.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from .kinematics import KinematicModel
 from .parameters import Parameter
 
 DEFAULT_TOL = 1e-6
+RESOLUTION = 1.0e-3  # [m or rad] the smallest parameter error worth identifying (see above)
 
 
 @dataclass(frozen=True)
@@ -34,9 +40,18 @@ def priority_order(params: Sequence[Parameter], candidates: list[int]) -> list[i
     return sorted(candidates, key=lambda i: (params[i].rank, i))
 
 
+def resolvable_pivot(noise: float) -> float:
+    """The least leftover column norm |r_i| [m per unit] a parameter needs, for rows of this noise [m]."""
+    return float(noise) / RESOLUTION
+
+
 def analyse(J: np.ndarray, params: Sequence[Parameter], candidates: list[int],
-            tol: float = DEFAULT_TOL) -> Identifiability:
-    """Rank analysis of the stacked Jacobian J (rows x len(params)) restricted to `candidates`."""
+            tol: float = DEFAULT_TOL, min_pivot: float = 0.0) -> Identifiability:
+    """Rank analysis of the stacked Jacobian J (rows x len(params)) restricted to `candidates`.
+
+    `min_pivot` is `resolvable_pivot(noise)` for rows in metres with that noise (0: rank only); it
+    applies to geometric parameters (placements, markers, points: m or rad).
+    """
     A = J.reshape(-1, J.shape[-1])
     norms = np.linalg.norm(A, axis=0)
     basis: list[np.ndarray] = []
@@ -52,7 +67,8 @@ def analyse(J: np.ndarray, params: Sequence[Parameter], candidates: list[int],
                 r = r - (b @ r) * b
         pivot = float(np.linalg.norm(r))
         pivots[i] = pivot
-        if pivot > tol:
+        # joint terms (compliance, backlash) have their own units: for them only round-off decides
+        if pivot > tol and (pivot * norms[i] >= min_pivot or not params[i].geometric):
             basis.append(r / pivot)
             kept.append(i)
     kept_sorted = sorted(kept)

@@ -13,9 +13,9 @@ from calibcli.artifacts import write_yaml
 from calibcli.errors import CalibError
 from calibcli.estimation import fit
 from calibcli.gravity import cell_gravity_torques
-from calibcli.identifiability import analyse
+from calibcli.identifiability import analyse, resolvable_pivot
 from calibcli.kinds import Campaign
-from calibcli.kinds.rows import measured_campaign
+from calibcli.kinds.rows import measured_campaign, row_sigma
 from calibcli.measurements import MeasurementSet, load_measurements
 from calibcli.run import IDENTIFIED, MODEL, RunContext, load_context, measurement_path
 from calibcli.se3 import exp6, matrix_to_rpy
@@ -107,7 +107,7 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
     T0 = model.placements[0].origin
     params = list(model.parameters) + campaign.unknowns
     _, J0 = campaign.residuals(model, theta, own, campaign.all_readings())
-    rank = analyse(J0, params, candidates)
+    rank = analyse(J0, params, candidates, min_pivot=resolvable_pivot(row_sigma(ctx, campaign)))
     free = list(rank.kept)
     unidentifiable = [i for i in candidates if i not in rank.kept]
 

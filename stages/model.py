@@ -12,7 +12,14 @@ import numpy as np
 from calibcli.artifacts import atomic_write_text, write_yaml
 from calibcli.cell import Cell, load_cell
 from calibcli.errors import CalibError
-from calibcli.identifiability import DEFAULT_TOL, Identifiability, analyse, random_configurations
+from calibcli.identifiability import (
+    DEFAULT_TOL,
+    RESOLUTION,
+    Identifiability,
+    analyse,
+    random_configurations,
+    resolvable_pivot,
+)
 from calibcli.kinematics import KinematicModel
 from calibcli.pinocchio_q import configuration_map
 from calibcli.run import MODEL, ROBOT_URDF, cell_model
@@ -78,7 +85,11 @@ def run_model(run: Path, cell_path: Path, seed: int = 0, configurations: int = 6
     markers = placeholder_markers(cell)
     J = model.jacobian(model.zero_theta(markers), Q)
     geometric = [i for i, p in enumerate(model.parameters) if p.geometric]
-    result = analyse(J, model.parameters, geometric, tol)
+    tracker_free = not cell.fixed_points.empty and "tracker" not in cell.raw
+    noise = cell.fixed_points.play if tracker_free else cell.tracker_noise
+    if tracker_free:  # fixed points only: nothing sees the tracker -> base placement, it stays nominal
+        geometric = [i for i in geometric if model.parameters[i].group != "base"]
+    result = analyse(J, model.parameters, geometric, tol, resolvable_pivot(noise))
     kept = set(result.kept)
     counts = Counter()
     for i in result.kept:
@@ -96,6 +107,9 @@ def run_model(run: Path, cell_path: Path, seed: int = 0, configurations: int = 6
             entry["pivot"] = round(result.pivots.get(i, 0.0), 12)
         if i in result.dropped:
             entry["absorbed_by"] = [model.parameters[k].name for k, _ in result.dropped[i]]
+        if tracker_free and p.group == "base":
+            entry["identifiable"] = False
+            entry["note"] = "not observable without a tracker: held at nominal"
         params.append(entry)
     body = {
         "cell": {"name": cell.name},
@@ -105,12 +119,15 @@ def run_model(run: Path, cell_path: Path, seed: int = 0, configurations: int = 6
                    for n, t, lo, hi in zip(model.joint_names, model.joint_types, model.lower, model.upper)],
         "markers": {m: (None if v is None else v.tolist()) for m, v in cell.markers.items()},
         "identifiability": {
-            "method": "column-normalised QR, pivoting in priority order (base, markers, joints base-to-tip)",
-            "configurations": configurations, "seed": seed, "tolerance": tol,
+            "method": "column-normalised QR, pivoting in priority order (base, markers, joints base-to-tip); "
+                      f"a parameter counts when an error of {RESOLUTION:g} m or rad in it moves the markers by more "
+                      "than the noise beyond what the kept ones absorb",
+            "configurations": configurations, "seed": seed, "tolerance": tol, "noise": noise,
+            "resolution": RESOLUTION,
             "n_parameters": len(geometric), "rank": len(result.kept),
             "identifiable": {"base": counts["base"], "robot": counts["robot"], "markers": counts["markers"]},
             "condition_number": result.condition_number,
-        },
+        } | ({"base": "not observable without a tracker (fixed points only): held at nominal"} if tracker_free else {}),
         "parameters": params,
     }
     if cell.urdf_path is None:

@@ -79,3 +79,11 @@ def measured_campaign(ctx, data: MeasurementSet, inputs_of: Callable[[np.ndarray
         if pairs:
             kinds.append(KnownDistances(posts, pairs))
     return Campaign(kinds)
+
+
+def row_sigma(ctx, campaign: Campaign) -> float:
+    """The noise [m] of one unit-weight residual row: the tracker's, or the fixed points' play without one."""
+    for k in campaign.kinds:
+        if isinstance(k, FixedPointPostures):
+            return k.reference
+    return ctx.cell.tracker_noise

@@ -49,11 +49,11 @@ figures:
   - marker.p4.x
   - marker.p4.y
   - marker.p4.z
-  free_parameters: 56
+  free_parameters: 55
   rejected_readings: 5
-  residual_rms: 0.0009083719331742582
-  verification_nominal_mean: 0.00898053790411951
-  verification_calibrated_mean: 0.002612026554936985
-  verification_calibrated_rms: 0.003006827928196235
-  verification_calibrated_max: 0.009865364662602669
-  validation_p1_rmse: 0.0025498175681320403
+  residual_rms: 0.0009087645943980248
+  verification_nominal_mean: 0.008977929108924958
+  verification_calibrated_mean: 0.0026142612751339552
+  verification_calibrated_rms: 0.0030085632073005297
+  verification_calibrated_max: 0.00988295850337735
+  validation_p1_rmse: 0.002549091161749123
