@@ -18,11 +18,8 @@ BUILTIN = {
     "csv": "calibcli.drivers.csvfile:CsvDriver",
     "rosbag": "calibcli.drivers.rosbag:RosbagDriver",
     "exec": "calibcli.drivers.bridge:ExecDriver",
-<<<<<<< HEAD
     "mukca": "calibcli.drivers.mukca:MukcaDriver",
-=======
     "ros": "calibcli.drivers.ros:RosDriver",
->>>>>>> main
 }
 
 
