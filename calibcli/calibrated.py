@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .artifacts import read_yaml
+from .artifacts.identified import Identified
 from .errors import CalibError
 from .kinematics import KinematicModel
 from .run import IDENTIFIED, RunContext
@@ -65,13 +65,10 @@ def visiting_directions(Q: np.ndarray) -> np.ndarray:
 
 def load_calibrated(ctx: RunContext, path: Path | None = None) -> CalibratedRobot:
     path = path or ctx.run / IDENTIFIED
-    doc = read_yaml(path, "calib/identified", rerun=f"calib identify {ctx.run}")
-    try:
-        T = np.array(doc["tracker_to_base"]["matrix"], float)
-        theta = np.array(doc["theta"], float)
-        terms = model_terms(str(doc["model"]))
-    except (KeyError, TypeError, ValueError):
-        raise CalibError(f"lacks a valid tracker_to_base, theta or model; rerun `calib identify {ctx.run}`", path) from None
+    ident = Identified.read(path, rerun=Identified.remake(ctx.run))
+    T = np.array(ident.tracker_to_base["matrix"], float)
+    theta = np.array(ident.theta, float)
+    terms = model_terms(ident.model)
     if T.shape != (4, 4) or theta.shape != (ctx.model.n_params,) or not np.all(np.isfinite(theta)):
         raise CalibError(f"does not fit this run's model ({ctx.model.n_params} parameters); rerun "
                          f"`calib identify {ctx.run}`", path)

@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from calibcli.artifacts import read_csv, sha256_file
+from calibcli.artifacts import sha256_file
+from calibcli.artifacts.selection import Selection
 from calibcli.drivers import PlannedPose, load_driver
 from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementLog, measurement_header
@@ -39,8 +40,7 @@ def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> t
     sel = selection_path(ctx.run, set_name)
     joints = list(ctx.model.joint_names)
     if sel.exists() and poses is None:
-        _, frame = read_csv(sel, "calib/selection", rerun=f"calib select {ctx.run}" +
-                            (" --set verification" if set_name == "verification" else ""))
+        frame = Selection.read(sel, rerun=Selection.remake(ctx.run, set_name)).table
         cols = [f"q_{j}" for j in joints]
         missing = [c for c in cols if c not in frame.columns]
         if missing:
@@ -94,7 +94,8 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
     header_meta: dict[str, Any] = {"plan": plan_info, "joints": joints, "markers": markers} | drv.meta()
     try:
         mlog = MeasurementLog.open(out, joints, markers,
-                                   measurement_header(out, driver, set_name, inputs, header_meta), restart=restart)
+                                   measurement_header(out, driver, set_name, inputs, header_meta), restart=restart,
+                                   points=not ctx.cell.fixed_points.empty)
     except BaseException:
         drv.close()
         raise
@@ -134,7 +135,7 @@ def _import(ctx: RunContext, cls, set_name: str, options: dict, out: Path, t0: f
         inputs = {"model": ctx.run / MODEL} | ({"source": source} if source and source.is_file() else {})
         header = measurement_header(out, cls.name, set_name, inputs,
                                     {"plan": {"source": "import"}, "joints": joints, "markers": markers} | drv.meta())
-        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True)
+        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True, points=not ctx.cell.fixed_points.empty)
         n = 0
         for reading in drv.readings([]):
             mlog.append(reading)
