@@ -164,6 +164,20 @@ def export(run, fmt, out=None, *extra):
     return r.stdout
 
 
+# ---------------------------------------------------------------- urdf
+@pytest.mark.parametrize("root", ["--tracker-root", "--robot-root"])
+def test_urdf_round_trip(cell_run, tmp_path, root):
+    """Pinocchio on the calibrated URDF: tracker -> marker links equal calib's predictions."""
+    path = tmp_path / "calibrated.urdf"
+    export(cell_run, "urdf", path, root)
+    text = path.read_text()
+    assert not ET.fromstring(text).findall("joint/calibration")  # offsets are in the origins
+    ctx, Q, pred = predictions(cell_run)
+    got = np.stack([pinocchio_tool(text, "tracker", m, ctx.model.joint_names, Q)[:, :3, 3]
+                    for m in ctx.model.marker_names], axis=1)
+    assert np.abs(got - pred).max() < TOL
+
+
 # ---------------------------------------------------------------- ur_description
 UR_KEYS = ["shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3"]
 
@@ -447,3 +461,33 @@ def test_ur_tool_correction_is_printed_and_exact(tmp_path):
             T = T @ urdf_origin(e["x"], e["y"], e["z"], e["roll"], e["pitch"], e["yaw"]) @ turn_z(qk)
         frames.append(T @ ctx.urdf.joints["flange_joint"].origin @ C)
     assert np.abs(markers_from(run, np.array(frames)) - pred).max() < TOL
+
+
+FILL_TF = """
+import sys, yaml, genpy.message, tf2_msgs.msg
+msg = tf2_msgs.msg.TFMessage()
+genpy.message.fill_message_args(msg, [yaml.safe_load(open(sys.argv[1]))])  # what `rostopic pub` does
+t = msg.transforms[0]
+print(t.header.frame_id, t.child_frame_id, *(repr(v) for v in (
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z,
+    t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z, t.transform.rotation.w)))
+"""
+
+
+def test_static_tf_yaml_is_a_tf_message_for_ros(ur10e, tmp_path):
+    """ROS 1's own message code (Debian's tf2_msgs and genpy) fills a TFMessage from the file."""
+    import subprocess
+
+    from ros_graph import SYSTEM_PYTHON, require_ros1
+
+    require_ros1()
+    path = tmp_path / "tf.yaml"
+    export(ur10e, "tf", path)
+    res = subprocess.run([SYSTEM_PYTHON, "-c", FILL_TF, str(path)], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    parent, child, *v = res.stdout.split()
+    T = np.eye(4)
+    T[:3, 3], T[:3, :3] = [float(x) for x in v[:3]], quat_matrix(*(float(x) for x in v[3:]))
+    T_tb, _ = identified(ur10e)
+    assert (parent, child) == ("tracker", "base_link")
+    np.testing.assert_allclose(T, T_tb, atol=1e-12)  # the example URDF's root is base_link
