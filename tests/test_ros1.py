@@ -231,3 +231,44 @@ def test_silent_tracker_and_stuck_joint_are_statuses(tmp_path: Path, graph: RosG
     assert "joint j3 still" in final.loc[plan[stuck].pose, "message"]
     assert "no marker had" in final.loc[plan[hidden].pose, "message"]
     assert abs(final.loc[plan[stuck].pose, "q_j3"] - stop) < 1e-6  # where the arm really is
+
+
+def test_marker_array_and_rigid_body_trackers(tmp_path: Path, graph: RosGraph) -> None:
+    """The tracker as one MarkerArray, then as a PoseStamped rigid body: markers where the true robot has them."""
+    from calibcli.run import load_context
+    from calibcli.simulation import load_truth
+
+    points = {m: SMALL_ARM_CELL["markers"][m] for m in ("m1", "m2", "m3")}
+    variants = {"array": {"marker_array": "/mocap/markers"},
+                "body": {"rigid_body": {"topic": "/mocap/tool/pose", "points": points}}}
+    graph.master()
+    for k, (kind, tracker) in enumerate(variants.items()):
+        ros = {key: v for key, v in ros_section().items() if key != "markers"} | tracker
+        run = make_run(tmp_path / kind, ros)
+        if k == 0:
+            graph.sim("arm", "arm", run)
+        graph.sim("mocap", "mocap", run, "--publish", kind)
+        graph.wait_topics(["/joint_states", next(iter(graph_topics(tracker)))])
+        res = calib(graph, "measure", str(run), "--driver", "ros", "--poses", "3")
+        assert res.returncode == 0, res.stdout + res.stderr + graph.tail()
+        graph.kill("mocap")
+        r = rows(run)
+        assert list(r["status"]) == ["ok"] * 3
+        ctx, truth = load_context(run), load_truth(run)
+        Q = r[[f"q_{j}" for j in ("j1", "j2", "j3", "j4")]].to_numpy()
+        if kind == "array":
+            want = truth.markers(ctx, Q, None)
+            names = MARKERS
+        else:
+            T = ctx.model.with_base(truth.tracker_to_base).tool_frames(truth.theta, Q)
+            want = np.einsum("nij,mj->nmi", T[:, :3, :3], np.array(list(points.values()))) + T[:, None, :3, 3]
+            names = tuple(points)
+            assert r["m4_x"].isna().all()  # not a point of the rigid body: never seen
+        got = np.stack([r[[f"{m}_x", f"{m}_y", f"{m}_z"]].to_numpy() for m in names], axis=1)
+        assert np.abs(got - want).max() < 2e-4, np.abs(got - want).max()  # noise 1e-4 per sample, ~25 samples
+
+
+def graph_topics(tracker: dict) -> list[str]:
+    if "marker_array" in tracker:
+        return [tracker["marker_array"]]
+    return [tracker["rigid_body"]["topic"]]

@@ -18,9 +18,9 @@ import time
 from typing import Any, Dict, List, Optional, Tuple
 
 try:
-    from .ros_core import BridgeCore, Link, serve
+    from .ros_core import BridgeCore, Link, MarkerBuffer, serve
 except ImportError:  # run as a script: this folder is sys.path[0]
-    from ros_core import BridgeCore, Link, serve  # type: ignore[no-redef]
+    from ros_core import BridgeCore, Link, MarkerBuffer, serve  # type: ignore[no-redef]
 
 NAME = "ros1_bridge"
 JOINT_STATE = "sensor_msgs/JointState"
@@ -29,6 +29,20 @@ TRAJECTORY = "trajectory_msgs/JointTrajectory"
 
 def _listing(pairs: List[Tuple[str, str]]) -> str:
     return ", ".join(f"{t} ({ty})" for t, ty in sorted(pairs)) or "none"
+
+
+def subscribe_tracker(markers: MarkerBuffer, types: Dict[str, str]) -> List[Any]:
+    """rospy subscribers feeding `markers` from its tracker topics (`types`: topic -> message type, as
+    the master lists them). Also for other bridges that read the tracker from ROS 1 topics."""
+    import roslib.message
+    import rospy
+
+    subs = []
+    for topic in markers.tracker.roles:
+        cls = roslib.message.get_message_class(types[topic])
+        subs.append(rospy.Subscriber(topic, cls, lambda m, t=topic, ty=types[topic]: markers.add(t, ty, m),
+                                     queue_size=200))
+    return subs
 
 
 class Ros1Link(Link):
@@ -119,17 +133,13 @@ class Ros1Link(Link):
         return None
 
     def _subscribe(self, core: BridgeCore, pubs: Dict[str, str]) -> None:
-        import roslib.message
         from sensor_msgs.msg import JointState
 
         s, joints, markers = core.s, core.joints, core.markers
         assert s is not None and joints is not None and markers is not None
         self.subs.append(self.rospy.Subscriber(s.text["joint_states"], JointState,
                                                lambda m: joints.add(m.name, m.position), queue_size=200))
-        for topic in s.tracker.roles:
-            cls = roslib.message.get_message_class(pubs[topic])
-            self.subs.append(self.rospy.Subscriber(topic, cls, lambda m, t=topic, ty=pubs[topic]: markers.add(t, ty, m),
-                                                   queue_size=200))
+        self.subs.extend(subscribe_tracker(markers, pubs))
 
     # -- motions -------------------------------------------------------------------------------------
 

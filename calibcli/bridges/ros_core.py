@@ -148,6 +148,16 @@ class MarkerBuffer:
         with self.lock:
             return {m: [p for t, p in buf if t0 <= t <= t1] for m, buf in self.samples.items()}
 
+    def average(self, t0: float, t1: float, min_samples: int) -> Dict[str, Dict[str, Any]]:
+        """Per marker over [t0, t1]: {"markers": mean or None, "std": spread or None, "samples": kept}."""
+        out: Dict[str, Dict[str, Any]] = {"markers": {}, "std": {}, "samples": {}}
+        for m, pts in self.window(t0, t1).items():
+            mean, sd, kept = robust_mean(pts, min_samples)
+            out["markers"][m] = list(mean) if mean else None
+            out["std"][m] = sd
+            out["samples"][m] = kept
+        return out
+
 
 class Link:
     """What a middleware layer provides to the core (subclassed by the ROS 1 / ROS 2 layers)."""
@@ -300,15 +310,8 @@ class BridgeCore:
                     f"{self.s.joints[k]} by {worst:.3g} > still_tolerance {self.s.still_tolerance:g})"}
         n = len(js)
         q = {j: sum(s[1][i] for s in js) / n for i, j in enumerate(self.s.joints)}
-        markers: Dict[str, Any] = {}
-        std: Dict[str, Any] = {}
-        counts: Dict[str, int] = {}
-        for m, pts in self.markers.window(t0, t1).items():
-            mean, sd, kept = robust_mean(pts, int(self.s.min_samples))
-            markers[m] = list(mean) if mean else None
-            std[m] = sd
-            counts[m] = kept
-        result = {"ok": True, "q": q, "markers": markers, "std": std, "samples": counts, "time": time.time()}
+        result = {"ok": True, "q": q, "time": time.time()}
+        result.update(self.markers.average(t0, t1, int(self.s.min_samples)))
         self.window_cache = (self.pose, result)
         return result
 
