@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ...bridges.ros_tracker import ConfigError, TrackerTopics
 from ...errors import CalibError
 
 DEFAULTS: dict[str, Any] = {
@@ -40,10 +41,7 @@ def bag_settings(raw: Any, markers: list[str], cell: Path) -> BagSettings:
     if not isinstance(raw, dict):
         raise CalibError("measure.rosbag must be a mapping of settings", cell, WHERE)
     cfg = DEFAULTS | raw
-    if not any(k in raw for k in ("markers", "marker_array", "rigid_body")):
-        raise CalibError("measure.rosbag names no tracker topic: give markers: {marker: topic}, "
-                         "marker_array: TOPIC, or rigid_body: {topic: TOPIC, points: {marker: [x, y, z]}}",
-                         cell, WHERE)
+    tracker(BagSettings(cfg, tuple(markers), cell))  # the tracker topics are checked now, not mid-bag
     for key in ("still_tolerance", "min_duration", "edge", "match_tolerance", "scale"):
         try:
             cfg[key] = float(cfg[key])
@@ -52,50 +50,9 @@ def bag_settings(raw: Any, markers: list[str], cell: Path) -> BagSettings:
     return BagSettings(cfg, tuple(markers), cell)
 
 
-def tracker_topics(s: BagSettings) -> dict[str, str]:
-    """Topic -> role (marker name, 'marker_array' or 'rigid_body') from the settings."""
-    cfg, cell, where = s.cfg, s.cell, s.where
-    names = list(s.markers)
-    roles: dict[str, str] = {}
-    if cfg.get("markers"):
-        if not isinstance(cfg["markers"], dict):
-            raise CalibError("markers must map each marker to its PointStamped topic", cell, f"{where}.markers")
-        for m, topic in cfg["markers"].items():
-            if m not in names:
-                raise CalibError(f"names marker '{m}', which the cell does not define; markers are: "
-                                 + ", ".join(names), cell, f"{where}.markers")
-            roles[str(topic)] = str(m)
-    if cfg.get("marker_array"):
-        ma = cfg["marker_array"]
-        topic = ma.get("topic") if isinstance(ma, dict) else ma
-        if not topic:
-            raise CalibError("marker_array needs a topic", cell, f"{where}.marker_array")
-        roles[str(topic)] = "marker_array"
-    if cfg.get("rigid_body"):
-        rb = cfg["rigid_body"]
-        if not isinstance(rb, dict) or not rb.get("topic") or not isinstance(rb.get("points"), dict):
-            raise CalibError("rigid_body needs topic: TOPIC and points: {marker: [x, y, z]} (the markers "
-                             "in the tracked body's frame)", cell, f"{where}.rigid_body")
-        for m, v in rb["points"].items():
-            if m not in names:
-                raise CalibError(f"names marker '{m}', which the cell does not define; markers are: "
-                                 + ", ".join(names), cell, f"{where}.rigid_body.points")
-            if not (isinstance(v, (list, tuple)) and len(v) == 3):
-                raise CalibError(f"point of marker {m} must be [x, y, z], got {v!r}", cell,
-                                 f"{where}.rigid_body.points")
-        roles[str(rb["topic"])] = "rigid_body"
-    return roles
-
-
-def marker_ids(s: BagSettings) -> dict[str, str]:
-    """MarkerArray key ('<id>', '<ns>' or '<ns>/<id>') -> model marker (default: i-th id = i-th marker)."""
-    ma = s.cfg["marker_array"]
-    names = list(s.markers)
-    ids = ma.get("ids") if isinstance(ma, dict) else None
-    if not ids:
-        return {str(i): m for i, m in enumerate(names)}
-    for key, m in ids.items():
-        if m not in names:
-            raise CalibError(f"maps id {key} to marker '{m}', which the cell does not define; markers are: "
-                             + ", ".join(names), s.cell, f"{s.where}.marker_array.ids")
-    return {str(k): str(v) for k, v in ids.items()}
+def tracker(s: BagSettings) -> TrackerTopics:
+    """The tracker topics of the settings (markers / marker_array / rigid_body), as the live ROS bridge reads them."""
+    try:
+        return TrackerTopics(s.cfg, s.markers, s.where.removeprefix("field "))
+    except ConfigError as exc:
+        raise CalibError(exc.message, s.cell, f"field {exc.field}") from None

@@ -6,11 +6,6 @@ from typing import Any
 
 import numpy as np
 
-POINT_TYPES = ("geometry_msgs/msg/PointStamped", "geometry_msgs/msg/PoseStamped",
-               "geometry_msgs/msg/TransformStamped", "geometry_msgs/msg/Vector3Stamped")
-BODY_TYPES = ("geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/TransformStamped", "tf2_msgs/msg/TFMessage",
-              "geometry_msgs/msg/PoseWithCovarianceStamped")
-
 
 def stamp(msg: Any, t_bag: int, use_header: bool) -> float:
     """Message time [s]: its header stamp, else (zero stamp or stamps: bag) its record time."""

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import CalibError
-from .config import BagSettings, marker_ids, tracker_topics
-from .messages import BODY_TYPES, POINT_TYPES, point_of, pose_of, stamp, xyz
+from .config import BagSettings, tracker
+from .messages import point_of, pose_of, stamp, xyz
 
 
 @dataclass
@@ -49,7 +49,8 @@ def read_bag(path: Path, s: BagSettings, joints: list[str]) -> BagData:
     store = get_typestore(Stores.ROS1_NOETIC if is1 else Stores.ROS2_HUMBLE)
     joints = list(joints)
     index = {j: k for k, j in enumerate(joints)}
-    roles = tracker_topics(s)
+    checks = tracker(s)
+    roles = checks.roles
     js_topic = str(s.cfg["joint_states"])
     use_header = str(s.cfg["stamps"]) != "bag"
     names = list(s.markers)
@@ -61,7 +62,7 @@ def read_bag(path: Path, s: BagSettings, joints: list[str]) -> BagData:
     current = [float("nan")] * len(joints)
     known = 0
     seen_names: set[str] = set()
-    ids = marker_ids(s) if "marker_array" in roles.values() else {}
+    ids = checks.ids
     rb = s.cfg.get("rigid_body") or {}
     body_points = {mindex[m]: np.asarray(v, float) for m, v in (rb.get("points") or {}).items()}
     frame = str(rb.get("frame") or rb.get("child_frame") or "")
@@ -81,15 +82,10 @@ def read_bag(path: Path, s: BagSettings, joints: list[str]) -> BagData:
         if topics[js_topic] != "sensor_msgs/msg/JointState":
             raise CalibError(f"topic {js_topic} carries {topics[js_topic]}, not sensor_msgs/JointState",
                              path)
-        for topic, role in roles.items():
-            want = {"marker_array": ("visualization_msgs/msg/MarkerArray",),
-                    "rigid_body": BODY_TYPES}.get(role, POINT_TYPES)
-            if topics[topic] not in want:
-                raise CalibError(f"topic {topic} ({role}) carries {topics[topic]}; expected "
-                                 + " or ".join(w.replace('/msg/', '/') for w in want), path)
-            if role == "rigid_body" and topics[topic].endswith("TFMessage") and not frame:
-                raise CalibError(f"topic {topic} is tf: give rigid_body.frame, the child frame of the "
-                                 "tracked body", s.cell, f"{s.where}.rigid_body")
+        for topic in roles:
+            why = checks.check_type(topic, topics[topic])
+            if why:
+                raise CalibError(why, path)
         conns = [c for c in reader.connections if c.topic == js_topic or c.topic in roles]
         total = sum(c.msgcount for c in conns)
         with task(f"read {path.name}", total) as advance:
