@@ -56,6 +56,9 @@ def gravity_torques(urdf_text: str, base_link: str, tool_link: str, joint_names:
 
 def cell_gravity_torques(ctx: RunContext, Q: np.ndarray) -> np.ndarray:
     """Gravity torques of a run's robot with its measurement tool, at each configuration (N, nj)."""
+    from .dynamics import with_dynamics
+
     c = ctx.cell
-    return gravity_torques(ctx.urdf.text, c.base_link, c.tool_link, list(ctx.model.joint_names), Q,
+    text = with_dynamics(ctx.urdf.text, c.dynamics, ctx.urdf.path)  # robot.dynamics: inertials the URDF lacks
+    return gravity_torques(text, c.base_link, c.tool_link, list(ctx.model.joint_names), Q,
                            c.gravity, c.tool_mass, c.tool_com)

@@ -62,6 +62,17 @@ def pose_folds(n_poses: int, folds: int, seed: int) -> np.ndarray:
     return out
 
 
+def global_poses(campaign) -> tuple[list[np.ndarray], int]:
+    """Each kind's reading_pose made campaign-wide (kinds number their own rows; -1 stays -1), and the count."""
+    out, offset = [], 0
+    for kind in campaign.kinds:
+        rp = np.asarray(kind.reading_pose, int)
+        out.append(np.where(rp >= 0, rp + offset, -1))
+        if (rp >= 0).any():
+            offset += int(rp.max()) + 1
+    return out, offset
+
+
 def warm_start(problem: Problem, values: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
     """problem's start with the free unknowns set to `values` (by parameter name) where known."""
     z = np.concatenate([problem.theta, problem.own])
@@ -78,18 +89,18 @@ def held_out(problem: Problem, folds: np.ndarray, keep: list[np.ndarray], solver
     """Per pose, the sum of squared held-out errors [m^2] (each pose is held out once)."""
     camp = problem.campaign
     theta0, own0 = warm_start(problem, values)
+    poses, _ = global_poses(camp)
     out = np.zeros(len(folds))
     for k in range(int(folds.max()) + 1):
         train, test = [], []
-        for kind, kp in zip(camp.kinds, keep):
-            pose = kind.reading_pose
+        for pose, kp in zip(poses, keep):
             fold = np.where(pose >= 0, folds[np.clip(pose, 0, None)], -1)
             train.append(kp & (fold != k))
             test.append(kp & (fold == k))
         f = fit(problem.model, camp, theta0, own0, problem.free, solver(), reject_sigma=0.0, max_rounds=1,
                 active=train, covariance=False)
-        for kind, err, t in zip(camp.kinds, camp.errors(problem.model, f.theta, f.own), test):
-            out += np.bincount(kind.reading_pose[t], weights=err[t] ** 2, minlength=len(folds))
+        for pose, err, t in zip(poses, camp.errors(problem.model, f.theta, f.own), test):
+            out += np.bincount(pose[t], weights=err[t] ** 2, minlength=len(folds))
     return out
 
 
@@ -97,7 +108,8 @@ def score(problem: Problem, candidate: Candidate, folds: np.ndarray, keep: list[
           solver: Callable[[], Solver], values: dict[str, float]) -> Score:
     s = Score(candidate, len(problem.free), problem.rank.condition_number)
     s.per_pose = held_out(problem, folds, keep, solver, values)
-    n = sum(int(k.sum()) for k in keep)
+    poses, _ = global_poses(problem.campaign)
+    n = sum(int((k & (p >= 0)).sum()) for k, p in zip(keep, poses))
     s.cv_rms = float(np.sqrt(s.per_pose.sum() / max(n, 1)))
     return s
 
@@ -164,7 +176,7 @@ class Choice:
 
 
 def choose_model(setup: Callable[[Candidate], Problem], geometries: Sequence[Geometry], terms: Sequence[str],
-                 model_name: Callable[[Sequence[str]], str], n_poses: int, folds: int, seed: int,
+                 model_name: Callable[[Sequence[str]], str], folds: int, seed: int,
                  solver: Callable[[], Solver], reject_sigma: float, max_rounds: int,
                  nominal: Geometry | None = None, rich_geometry: int = 0,
                  progress: Callable[[str], None] | None = None) -> Choice:
@@ -175,7 +187,7 @@ def choose_model(setup: Callable[[Candidate], Problem], geometries: Sequence[Geo
     rich_problem = setup(rich)
     f, values = rich_fit(rich_problem, solver(), reject_sigma, max_rounds)
     keep = f.active
-    fold = pose_folds(n_poses, folds, seed)
+    fold = pose_folds(global_poses(rich_problem.campaign)[1], folds, seed)
     scored: dict[str, Score] = {}
     seen: dict[tuple, Score] = {}  # (model, free set) -> its score: a pruning that drops nothing is not refitted
 

@@ -13,8 +13,9 @@ from calibcli.artifacts import write_yaml
 from calibcli.errors import CalibError
 from calibcli.estimation import Problem, fit
 from calibcli.gravity import cell_gravity_torques
-from calibcli.identifiability import DEFAULT_TOL, analyse
-from calibcli.kinds import Campaign, TrackerPoints
+from calibcli.identifiability import DEFAULT_TOL, analyse, resolvable_pivot
+from calibcli.kinds import Campaign
+from calibcli.kinds.rows import measured_campaign, row_sigma
 from calibcli.measurements import MeasurementSet, load_measurements
 from calibcli.model_choice import WITHIN, Candidate, Choice, Geometry, choose_model
 from calibcli.run import IDENTIFIED, MODEL, RunContext, load_context, measurement_path
@@ -71,34 +72,35 @@ def _check_data(ctx: RunContext, data: MeasurementSet, campaign: Campaign, n_fre
 
 
 class RowInputs:
-    """The joint terms' per-row inputs of a calibration set, gravity torques computed once."""
+    """The joint terms' per-row inputs of a calibration set, gravity torques computed once per row set."""
 
     def __init__(self, ctx: RunContext, data: MeasurementSet):
         self.ctx, self.data = ctx, data
-        self._tau: np.ndarray | None = None
+        self._tau: dict[bytes, np.ndarray] = {}
 
     def torques(self, Q: np.ndarray) -> np.ndarray:
-        if self._tau is None:
-            self._tau = cell_gravity_torques(self.ctx, self.data.Q)
-        return self._tau
+        key = np.ascontiguousarray(Q).tobytes()
+        if key not in self._tau:
+            self._tau[key] = cell_gravity_torques(self.ctx, Q)
+        return self._tau[key]
 
-    def __call__(self, terms: tuple[str, ...]) -> dict:
-        return joint_inputs(terms, self.data.Q, self.data.direction, self.torques)
+    def of(self, terms: tuple[str, ...]):
+        """(Q, direction) -> the inputs of `terms` for those rows (what measured_campaign asks)."""
+        return lambda Q, d: joint_inputs(terms, Q, d, self.torques)
 
     def applicable(self) -> tuple[str, ...]:
         """The joint terms these rows can tell apart from zero (no torques, no motion: no term)."""
         out = []
         for t in joint_terms():
-            given = self((t.name,))
+            given = self.of((t.name,))(self.data.Q, self.data.direction)
             if t.name in given and (given[t.name] is None or np.any(np.abs(given[t.name]) > 1e-12)):
                 out.append(t.name)
         return tuple(out)
 
 
-def tracker_campaign(ctx: RunContext, data: MeasurementSet, inputs: dict) -> Campaign:
-    """The calibration rows as measurement kinds, with the inputs of the active joint terms."""
-    return Campaign([TrackerPoints(data.poses, data.Q, data.P, inputs, ctx.model.marker_names,
-                                   ctx.nominal_markers())])
+def tracker_campaign(ctx: RunContext, data: MeasurementSet, inputs_of) -> Campaign:
+    """The calibration rows as measurement kinds (tracker, fixed points), with the active joint terms' inputs."""
+    return measured_campaign(ctx, data, inputs_of)
 
 
 def candidate_parameters(ctx: RunContext, campaign: Campaign, opts: IdentifyOptions) -> list[int]:
@@ -121,7 +123,7 @@ def setup(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions, inputs: 
     """The campaign of an error model, its start (registered base, estimated unknown markers) and free set."""
     try:
         terms = model_terms(opts.model)
-        campaign = tracker_campaign(ctx, data, inputs(terms))
+        campaign = tracker_campaign(ctx, data, inputs.of(terms))
         candidates = candidate_parameters(ctx, campaign, opts)
     except ValueError as exc:
         raise CalibError(str(exc)) from None
@@ -129,7 +131,8 @@ def setup(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions, inputs: 
     model, theta, own = campaign.start(ctx.model, ctx.model.zero_theta(np.nan_to_num(ctx.nominal_markers())))
     params = list(model.parameters) + campaign.unknowns
     _, J0 = campaign.residuals(model, theta, own, campaign.all_readings())
-    return Problem(campaign, model, theta, own, params, candidates, analyse(J0, params, candidates, opts.prune))
+    rank = analyse(J0, params, candidates, opts.prune, min_pivot=resolvable_pivot(row_sigma(ctx, campaign)))
+    return Problem(campaign, model, theta, own, params, candidates, rank)
 
 
 def _solver(opts: IdentifyOptions):
@@ -155,7 +158,7 @@ def choose(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions, inputs:
         if opts.folds < 2 or opts.folds > len(data.poses):
             raise CalibError(f"--folds {opts.folds} must be between 2 and the {len(data.poses)} poses", data.path)
         return problem
-    return choose_model(make, geometries, inputs.applicable(), model_name, len(data.poses), opts.folds,
+    return choose_model(make, geometries, inputs.applicable(), model_name, opts.folds,
                         opts.cv_seed, lambda: _solver(opts), opts.reject_sigma, opts.max_rounds, nominal)
 
 
