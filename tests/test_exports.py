@@ -164,6 +164,20 @@ def export(run, fmt, out=None, *extra):
     return r.stdout
 
 
+# ---------------------------------------------------------------- urdf
+@pytest.mark.parametrize("root", ["--tracker-root", "--robot-root"])
+def test_urdf_round_trip(cell_run, tmp_path, root):
+    """Pinocchio on the calibrated URDF: tracker -> marker links equal calib's predictions."""
+    path = tmp_path / "calibrated.urdf"
+    export(cell_run, "urdf", path, root)
+    text = path.read_text()
+    assert not ET.fromstring(text).findall("joint/calibration")  # offsets are in the origins
+    ctx, Q, pred = predictions(cell_run)
+    got = np.stack([pinocchio_tool(text, "tracker", m, ctx.model.joint_names, Q)[:, :3, 3]
+                    for m in ctx.model.marker_names], axis=1)
+    assert np.abs(got - pred).max() < TOL
+
+
 # ---------------------------------------------------------------- ur_description
 UR_KEYS = ["shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3"]
 
@@ -423,3 +437,57 @@ def test_compliance_is_left_out_and_predict_named(tmp_path):
     identify(run, model="geometric+compliance")
     out = export(run, "ur")
     assert "compliance was identified" in out and "geometric model only" in out and "calib predict" in out
+
+
+def test_ur_tool_correction_is_printed_and_exact(tmp_path):
+    """With the marker points held at the cell's values, identify corrects the fixed flange joint,
+    which ur_description's file cannot hold: the export prints the transform, and the description
+    with that transform between tool_link and the tool reproduces the predictions."""
+    run = sim_run(tmp_path / "run", poses=60)
+    identify(run, fix=("markers",))
+    out = export(run, "ur")
+    assert "cannot hold" in out
+    line = next(s for s in out.splitlines() if s.strip().startswith("xyz="))
+    xyz, rpy = ([float(v) for v in part.split('"')[1].split()] for part in line.split("rpy="))
+    C = urdf_origin(*xyz, *rpy)
+    assert np.linalg.norm(C[:3, 3]) > 1e-5  # a real correction
+    kin = yaml.safe_load((run / "ur_kinematics.yaml").read_text())["kinematics"]
+    ctx, Q, pred = predictions(run)
+    frames = []
+    for q in Q:
+        T = np.eye(4)
+        for key, qk in zip(UR_KEYS, q):
+            e = kin[key]
+            T = T @ urdf_origin(e["x"], e["y"], e["z"], e["roll"], e["pitch"], e["yaw"]) @ turn_z(qk)
+        frames.append(T @ ctx.urdf.joints["flange_joint"].origin @ C)
+    assert np.abs(markers_from(run, np.array(frames)) - pred).max() < TOL
+
+
+FILL_TF = """
+import sys, yaml, genpy.message, tf2_msgs.msg
+msg = tf2_msgs.msg.TFMessage()
+genpy.message.fill_message_args(msg, [yaml.safe_load(open(sys.argv[1]))])  # what `rostopic pub` does
+t = msg.transforms[0]
+print(t.header.frame_id, t.child_frame_id, *(repr(v) for v in (
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z,
+    t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z, t.transform.rotation.w)))
+"""
+
+
+def test_static_tf_yaml_is_a_tf_message_for_ros(ur10e, tmp_path):
+    """ROS 1's own message code (Debian's tf2_msgs and genpy) fills a TFMessage from the file."""
+    import subprocess
+
+    from ros_graph import SYSTEM_PYTHON, require_ros1
+
+    require_ros1()
+    path = tmp_path / "tf.yaml"
+    export(ur10e, "tf", path)
+    res = subprocess.run([SYSTEM_PYTHON, "-c", FILL_TF, str(path)], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    parent, child, *v = res.stdout.split()
+    T = np.eye(4)
+    T[:3, 3], T[:3, :3] = [float(x) for x in v[:3]], quat_matrix(*(float(x) for x in v[3:]))
+    T_tb, _ = identified(ur10e)
+    assert (parent, child) == ("tracker", "base_link")
+    np.testing.assert_allclose(T, T_tb, atol=1e-12)  # the example URDF's root is base_link

@@ -9,7 +9,7 @@ from typing import Any
 
 from .base import NOT_IN_DOC, Artifact
 
-TEXT_COLUMNS = ("pose", "kind", "status", "message")
+TEXT_COLUMNS = ("pose", "kind", "status", "message", "point")  # point: fixed-point rows only
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -17,6 +17,7 @@ class Predictions(Artifact):
 
     frame: str  # the frame of the predictions: tracker
     tool_link: str
+    u95: str | None = None  # what the <marker>_u95 / tool_u95 columns hold
     table: Any = field(default=None, compare=False, repr=False, metadata=NOT_IN_DOC)
 
     @classmethod

@@ -40,7 +40,7 @@ def section_summary(p: Page) -> str:
     cards = "".join(f'<div class="card"><div class="k">{e(k)}</div><div class="v">{e(v)}</div>'
                     f'<div class="s">{e(s)}</div></div>' for k, v, s in cells)
     if ver:
-        n, c = ver.nominal, ver.calibrated
+        n, c = ver.nominal or {}, ver.calibrated or {}
         rate = ver.improvement_percent
         rows = [[k, mm(n.get(key)), "→", mm(c.get(key))] for k, key in (("mean", "mean"), ("RMS", "rms"), ("max", "max"))]
         errs = table(["error [mm]", "nominal", "", "calibrated"], rows, "errs")
