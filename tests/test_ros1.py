@@ -207,6 +207,10 @@ def test_bad_graphs_are_one_line_errors(tmp_path: Path, graph: RosGraph) -> None
         for want in wants:
             assert want in msg, msg
         assert len(rows(r)) == 0  # nothing half-written: the header only
+    gone = dict(graph.env, ROS_MASTER_URI="http://127.0.0.1:9")  # no master there
+    res = subprocess.run([CALIB, "measure", str(run), "--driver", "ros", "--poses", "2"], env=gone,
+                         capture_output=True, text=True, timeout=120)
+    assert "no ROS master at http://127.0.0.1:9 (ROS_MASTER_URI): start roscore" in one_line(res)
 
 
 def test_silent_tracker_and_stuck_joint_are_statuses(tmp_path: Path, graph: RosGraph) -> None:
