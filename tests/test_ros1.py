@@ -5,6 +5,7 @@ Kills of the bridge, the arm node and the master; bad topics, joints, a silent t
 from __future__ import annotations
 
 import io
+import json
 import os
 import shutil
 import signal
@@ -255,8 +256,20 @@ def test_marker_array_and_rigid_body_trackers(tmp_path: Path, graph: RosGraph) -
         graph.wait_topics(["/joint_states", next(iter(graph_topics(tracker)))])
         res = calib(graph, "measure", str(run), "--driver", "ros", "--poses", "3")
         assert res.returncode == 0, res.stdout + res.stderr + graph.tail()
-        graph.kill("mocap")
         r = rows(run)
+        if kind == "array":  # the tracker alone from calib's Python (as a non-ROS robot's bridge reads it)
+            code = ("import json, os; from calibcli.bridges.ros1_bridge import Ros1Tracker; "
+                    f"t = Ros1Tracker({tracker!r}, {list(MARKERS)!r}); print(json.dumps(t.read(0.5))); os._exit(0)")
+            got = subprocess.run([sys.executable, "-c", code], env=graph.env, capture_output=True, text=True,
+                                 timeout=60)
+            assert got.returncode == 0, got.stderr
+            read = json.loads(got.stdout.strip().splitlines()[-1])
+            last = r.iloc[-1]  # the arm still stands at the last pose
+            for m in MARKERS:
+                assert read["samples"][m] >= 15
+                np.testing.assert_allclose(read["markers"][m], last[[f"{m}_x", f"{m}_y", f"{m}_z"]].to_numpy(float),
+                                           atol=1e-4)
+        graph.kill("mocap")
         assert list(r["status"]) == ["ok"] * 3
         ctx, truth = load_context(run), load_truth(run)
         Q = r[[f"q_{j}" for j in ("j1", "j2", "j3", "j4")]].to_numpy()

@@ -12,6 +12,7 @@ is in ros_core / ros_tracker; this file only talks to rospy. Runs as a script un
 
 from __future__ import annotations
 
+import glob
 import os
 import sys
 import time
@@ -19,21 +20,56 @@ from typing import Any, Dict, List, Optional, Tuple
 
 try:
     from .ros_core import BridgeCore, Link, MarkerBuffer, serve
+    from .ros_tracker import TrackerTopics
 except ImportError:  # run as a script: this folder is sys.path[0]
     from ros_core import BridgeCore, Link, MarkerBuffer, serve  # type: ignore[no-redef]
+    from ros_tracker import TrackerTopics  # type: ignore[no-redef]
 
 NAME = "ros1_bridge"
 JOINT_STATE = "sensor_msgs/JointState"
 TRAJECTORY = "trajectory_msgs/JointTrajectory"
 
 
+ROS_PATHS = ("/usr/lib/python3/dist-packages", *sorted(glob.glob("/opt/ros/*/lib/python3*/dist-packages")))
+
+
+def import_rospy() -> Any:
+    """rospy, from this Python's packages or else appended from the system's ROS (after its own packages,
+    so calib's numpy & co. stay first): how calib's own Python (sim nodes, other bridges) reaches Debian's rospy."""
+    try:
+        import rospy
+    except ImportError:
+        sys.path.extend(p for p in ROS_PATHS if p not in sys.path)
+        try:
+            import rospy
+        except ImportError:
+            raise RuntimeError("rospy is not installed: run `make system-deps` (Debian's python3-rospy) or source "
+                               "your ROS 1 setup.bash") from None
+    return rospy
+
+
 def _listing(pairs: List[Tuple[str, str]]) -> str:
     return ", ".join(f"{t} ({ty})" for t, ty in sorted(pairs)) or "none"
 
 
+def wait_published(master: Any, wanted: Dict[str, str], timeout: float) -> Tuple[Dict[str, str], Optional[str]]:
+    """Wait up to `timeout` s until every topic of `wanted` (topic -> role) has a publisher:
+    (published topic -> type, None) or (..., why not, listing what the graph has)."""
+    deadline = time.monotonic() + timeout
+    pubs = dict(master.getPublishedTopics(""))
+    while any(t not in pubs for t in wanted) and time.monotonic() < deadline:
+        time.sleep(0.1)
+        pubs = dict(master.getPublishedTopics(""))
+    for topic, role in wanted.items():
+        if topic not in pubs:
+            return pubs, (f"no node publishes {topic} ({role}, measure.ros in the cell) on the ROS master "
+                          f"{master.master_uri}; published topics: {_listing(list(pubs.items()))}")
+    return pubs, None
+
+
 def subscribe_tracker(markers: MarkerBuffer, types: Dict[str, str]) -> List[Any]:
     """rospy subscribers feeding `markers` from its tracker topics (`types`: topic -> message type, as
-    the master lists them). Also for other bridges that read the tracker from ROS 1 topics."""
+    the master lists them)."""
     import roslib.message
     import rospy
 
@@ -43,6 +79,39 @@ def subscribe_tracker(markers: MarkerBuffer, types: Dict[str, str]) -> List[Any]
         subs.append(rospy.Subscriber(topic, cls, lambda m, t=topic, ty=types[topic]: markers.add(t, ty, m),
                                      queue_size=200))
     return subs
+
+
+class Ros1Tracker:
+    """The tracker alone, read from ROS 1 topics (for a bridge whose robot is not on ROS, e.g. a Franka
+    through franky): the same settings (markers / marker_array / rigid_body), checks and averaging."""
+
+    def __init__(self, settings: Dict[str, Any], marker_names: List[str], where: str = "measure.ros",
+                 timeout: float = 10.0):
+        rospy = import_rospy()
+        import rosgraph
+
+        if not rosgraph.is_master_online():
+            raise RuntimeError(f"no ROS master at {rosgraph.get_master_uri()} (ROS_MASTER_URI) for the tracker topics")
+        if not rospy.core.is_initialized():
+            rospy.init_node("calib_tracker", anonymous=True, disable_signals=True)
+        self.buffer = MarkerBuffer(TrackerTopics(settings, marker_names, where), float(settings.get("scale", 1.0)))
+        master = rosgraph.Master(rospy.get_name())
+        pubs, why = wait_published(master, dict(self.buffer.tracker.roles), timeout)
+        for topic in self.buffer.tracker.roles:
+            why = why or self.buffer.tracker.check_type(topic, pubs[topic])
+        if why:
+            raise RuntimeError(why)
+        self.subs = subscribe_tracker(self.buffer, pubs)
+
+    def read(self, window: float, min_samples: int = 3) -> Dict[str, Dict[str, Any]]:
+        """Every marker averaged over the next `window` seconds: {"markers", "std", "samples"} per marker."""
+        t0 = time.monotonic()
+        time.sleep(window)
+        return self.buffer.average(t0, time.monotonic(), min_samples)
+
+    def close(self) -> None:
+        for sub in self.subs:
+            sub.unregister()
 
 
 class Ros1Link(Link):
@@ -66,9 +135,6 @@ class Ros1Link(Link):
 
     # -- the graph -----------------------------------------------------------------------------------
 
-    def _published(self) -> Dict[str, str]:
-        return dict(self.master.getPublishedTopics(""))
-
     def _subscribed(self) -> List[str]:
         return [t for t, _nodes in self.master.getSystemState()[1]]
 
@@ -77,16 +143,11 @@ class Ros1Link(Link):
         s = core.s
         assert s is not None
         wanted = {s.text["joint_states"]: "joint states"}
-        wanted.update({t: r for t, r in s.tracker.roles.items()})
+        wanted.update(s.tracker.roles)
         deadline = time.monotonic() + s.topic_timeout
-        pubs = self._published()
-        while any(t not in pubs for t in wanted) and time.monotonic() < deadline:
-            time.sleep(0.1)
-            pubs = self._published()
-        for topic, role in wanted.items():
-            if topic not in pubs:
-                return (f"no node publishes {topic} ({role}, measure.ros in the cell) on the ROS master {self.uri}; "
-                        f"published topics: {_listing(list(pubs.items()))}")
+        pubs, why = wait_published(self.master, wanted, s.topic_timeout)
+        if why:
+            return why
         js = s.text["joint_states"]
         if pubs[js] != JOINT_STATE:
             return f"topic {js} carries {pubs[js]}, not {JOINT_STATE}"

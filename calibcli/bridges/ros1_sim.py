@@ -14,28 +14,19 @@ system (Debian's python3-rospy, `make system-deps`) when calib's environment lac
 from __future__ import annotations
 
 import argparse
-import glob
 import sys
 import threading
 import time
 from typing import Any
 
 TRUTH = "/sim_arm/true_joints"
-ROS_PATHS = ("/usr/lib/python3/dist-packages", *sorted(glob.glob("/opt/ros/*/lib/python3*/dist-packages")))
+def _rospy() -> Any:
+    from .ros1_bridge import import_rospy
 
-
-def import_rospy() -> Any:
-    """rospy, from calib's environment or else appended from the system's ROS (after calib's own packages)."""
     try:
-        import rospy
-    except ImportError:
-        sys.path.extend(p for p in ROS_PATHS if p not in sys.path)
-        try:
-            import rospy
-        except ImportError:
-            raise SystemExit("ros1_sim: rospy is not installed: run `make system-deps` (Debian's python3-rospy) "
-                             "or source your ROS 1 setup.bash") from None
-    return rospy
+        return import_rospy()
+    except RuntimeError as exc:
+        raise SystemExit(f"ros1_sim: {exc}") from None
 
 
 def smooth(s: float) -> float:
@@ -95,7 +86,7 @@ class Arm:
                 break
 
     def run(self) -> None:
-        rospy = import_rospy()
+        rospy = _rospy()
         from sensor_msgs.msg import JointState
         from trajectory_msgs.msg import JointTrajectory
 
@@ -151,7 +142,7 @@ class Mocap:
             self.q = self.np.array([msg.position[index[j]] for j in self.joints], float)
 
     def run(self) -> None:
-        rospy = import_rospy()
+        rospy = _rospy()
         from geometry_msgs.msg import Point, PointStamped, PoseStamped
         from sensor_msgs.msg import JointState
         from visualization_msgs.msg import Marker, MarkerArray
