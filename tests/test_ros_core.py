@@ -43,6 +43,7 @@ def pose_msg(t, q):
     (BASE | {"markers": {"m9": "/x"}}, "measure.ros.markers", "markers are: m1, m2"),
     (BASE | {"rigid_body": {"topic": "/b", "points": {"m1": [0, 0]}}}, "measure.ros.rigid_body.points", "[x, y, z]"),
     ([1, 2], "measure.ros", "mapping"),
+    (BASE | {"window": 40}, "measure.ros.window", "must be shorter than timeout (30 s)"),
 ])
 def test_settings_errors_name_the_field(raw, field, text) -> None:
     with pytest.raises(ConfigError) as e:

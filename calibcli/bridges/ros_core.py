@@ -63,6 +63,10 @@ class Settings:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ConfigError(f"must be a positive number, got {v!r}", f"{where}.{key}")
             self.num[key] = float(v)
+        for short, long in (("window", "timeout"), ("settle", "settle_timeout")):
+            if self.num[short] >= self.num[long]:
+                raise ConfigError(f"{short} ({self.num[short]:g} s) must be shorter than {long} "
+                                  f"({self.num[long]:g} s)", f"{where}.{short}")
         self.text = {k: str(raw.get(k) or d) for k, d in TEXTS.items()}
         if self.text["middleware"] not in ("ros1", "ros2"):
             raise ConfigError(f"must be ros1 or ros2, got {self.text['middleware']!r}", f"{where}.middleware")
