@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import json
 import math
 import os
 import sys
@@ -27,7 +26,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-PROTOCOL = 1
+from .protocol import PROTOCOL, serve
 
 
 def parse_faults(spec: str) -> dict[str, tuple[str, float]]:
@@ -165,25 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     except CalibError as exc:
         sys.stderr.write(f"sim_bridge: {exc}\n")
         return 2
-    out = sys.stdout
-    for line in sys.stdin:
-        if not line.strip():
-            continue
-        try:
-            req = json.loads(line)
-            if not isinstance(req, dict):
-                raise ValueError("not an object")
-        except ValueError:
-            out.write(json.dumps({"id": 0, "ok": False, "error": "bad_request",
-                                  "message": "requests are JSON objects"}) + "\n")
-            out.flush()
-            continue
-        answer = bridge.handle(req)
-        if answer is not None:
-            out.write(json.dumps({"id": req.get("id", 0)} | answer) + "\n")
-            out.flush()
-        if req.get("op") == "shutdown":
-            break
+    serve(bridge.handle)
     return 0
 
 

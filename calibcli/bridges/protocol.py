@@ -1,0 +1,43 @@
+"""The bridge side of calib's JSON-lines protocol: read requests on stdin, write one answer per request on stdout.
+
+Every bridge serves with `serve(handle)`; `handle` maps a request to its answer (without the id), or
+None to print nothing. The protocol itself is described in docs/measure.md.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from typing import Any, TextIO
+
+PROTOCOL = 1
+
+
+def fail(error: str, message: str) -> dict[str, Any]:
+    """An answer saying the request failed with `error` (a status code or another code) and why."""
+    return {"ok": False, "error": error, "message": message}
+
+
+def serve(handle: Callable[[dict[str, Any]], dict[str, Any] | None], stdin: TextIO | None = None,
+          stdout: TextIO | None = None) -> None:
+    """Answer requests until stdin closes or a shutdown request has been answered."""
+    stdin = stdin or sys.stdin
+    out = stdout or sys.stdout
+    for line in stdin:
+        if not line.strip():
+            continue
+        try:
+            req = json.loads(line)
+            if not isinstance(req, dict):
+                raise ValueError("not an object")
+        except ValueError:
+            out.write(json.dumps({"id": 0} | fail("bad_request", "requests are JSON objects")) + "\n")
+            out.flush()
+            continue
+        answer = handle(req)
+        if answer is not None:
+            out.write(json.dumps({"id": req.get("id", 0)} | answer) + "\n")
+            out.flush()
+        if req.get("op") == "shutdown":
+            break

@@ -1,0 +1,197 @@
+"""A whole campaign on a simulated FR3 through franky: franky-sim's physics, franky's motions, calib's exec bridge.
+
+The simulated cell (calibcli.bridges.franky_sim_cell) runs franky-sim with the run's true robot and a
+mocap of the true marker points; the franky bridge drives it like a real arm. Needs franky-control
+and franky-sim (the test extra); with CI=true a missing one fails instead of skipping.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import signal
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parent.parent
+CELL = REPO / "example_cell" / "fr3" / "cell.yaml"
+RANGES = ["fr3_joint1=-1:1", "fr3_joint2=-0.8:0.8", "fr3_joint3=-1:1", "fr3_joint4=-2.6:-1.0",
+          "fr3_joint5=-1.2:1.2", "fr3_joint6=1.2:2.8", "fr3_joint7=-1.5:1.5"]
+REFLEX = "fr3_joint1>1.3"  # a virtual obstacle of the simulated cell
+OCCLUDED = "fr3_joint7>2.0"  # where its mocap sees no marker (the tool turned away)
+
+
+def _need(module: str) -> None:
+    try:
+        __import__(module)
+    except ImportError:
+        if os.environ.get("CI"):
+            raise
+        pytest.skip(f"{module} is not installed (pip install -e '.[test]')")
+
+
+def calib(*args: str, check: bool = True, timeout: float = 300) -> subprocess.CompletedProcess:
+    p = subprocess.run([str(Path(sys.executable).with_name("calib")), *args], capture_output=True, text=True,
+                       timeout=timeout, env=dict(os.environ, CALIB_PROGRESS="0"))
+    if check and p.returncode != 0:
+        raise AssertionError(f"calib {' '.join(args)} failed:\n{p.stdout}\n{p.stderr}")
+    return p
+
+
+class SimCell:
+    """The simulated cell as a child process in its own process group, stopped within a bound."""
+
+    def __init__(self, run: Path, *extra: str):
+        self.proc = subprocess.Popen([sys.executable, "-m", "calibcli.bridges.franky_sim_cell", str(run), *extra],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                     start_new_session=True)
+        lines: queue.Queue[str] = queue.Queue()
+        threading.Thread(target=lambda: [lines.put(x) for x in self.proc.stdout], daemon=True).start()
+        try:
+            line = lines.get(timeout=90)
+        except queue.Empty:
+            self.stop()
+            raise AssertionError("the simulated cell did not start within 90 s") from None
+        if not line.startswith("ready"):
+            self.stop()
+            raise AssertionError(f"the simulated cell said {line!r}: {self.proc.stderr.read()}")
+        _, self.host, self.port = line.split()
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(timeout=10)
+
+    def bridge(self, *extra: str) -> str:
+        return (f"{{python}} -m calibcli.bridges.franky_bridge {{run}} --host {self.host} --tracker-port {self.port} "
+                f"--speed-factor 1.0 {' '.join(extra)}")
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """A run of the FR3 example cell, its plans, and the simulated cell serving its true robot."""
+    _need("franky")
+    _need("franky_sim")
+    run = tmp_path_factory.mktemp("fr3") / "run"
+    calib("model", str(run), "--cell", str(CELL))
+    calib("sample", str(run), "--random", "300", "--seed", "1", "--no-plot", *[a for r in RANGES for a in ("--range", r)])
+    calib("select", str(run), "-n", "12")
+    # verification: five samples the calibration set did not take, then one pose behind the virtual
+    # obstacle and one whose markers the mocap cannot see (the campaign must go on past both)
+    frame = pd.read_csv(run / "samples.csv", comment="#")
+    taken = set(pd.read_csv(run / "selection.csv", comment="#")["sample"])
+    cols = [c for c in frame.columns if c.startswith("q_")]
+    rows = frame[~frame["sample"].isin(taken)][cols].head(5)
+    base = rows.iloc[0].to_numpy()
+    faults = np.array([base, base])
+    faults[0, 0], faults[1, 6] = 1.5, 2.5
+    poses = pd.DataFrame(np.vstack([rows.to_numpy(), faults]), columns=cols)
+    poses.to_csv(run.parent / "verify.csv", index=False)
+    calib("select", str(run), "--set", "verification", "--poses", str(run.parent / "verify.csv"))
+    cell = SimCell(run, "--reflex", REFLEX, "--occlude", OCCLUDED)
+    try:
+        yield run, cell
+    finally:
+        cell.stop()
+
+
+def test_unchecked_plan_is_refused(campaign):
+    run, cell = campaign
+    p = calib("measure", str(run), "--driver", "exec", "--command", cell.bridge(), check=False)
+    assert p.returncode == 1
+    lines = [x for x in p.stderr.strip().splitlines() if x.strip()]
+    assert len(lines) == 1 and "collision-checked" in lines[0] and "--allow-unchecked-moves" in lines[0], p.stderr
+    assert "Traceback" not in p.stderr
+
+
+def test_campaign_against_franky_sim(campaign):
+    """sample/select/measure/identify/verify on franky-sim: the calibrated model beats the nominal one."""
+    run, cell = campaign
+    cmd = cell.bridge("--allow-unchecked-moves")
+    calib("measure", str(run), "--driver", "exec", "--command", cmd, "--settle-timeout", "6", timeout=400)
+    calib("measure", str(run), "--driver", "exec", "--set", "verification", "--command", cmd,
+          "--settle-timeout", "6", timeout=300)
+    cal = pd.read_csv(run / "measurements" / "calibration.csv", comment="#")
+    plan = pd.read_csv(run / "selection.csv", comment="#").set_index("pose")
+    final = cal.groupby("pose").last()
+    assert set(final.index) == set(plan.index)  # every pose once in the final rows, none lost
+    ok = final[final["status"] == "ok"]
+    assert len(ok) >= 10, final["status"].value_counts()
+    qcols = [c for c in cal.columns if c.startswith("q_")]
+    dev = np.abs(ok[qcols].to_numpy() - plan.loc[ok.index, qcols].to_numpy())
+    # the joints recorded are those read back: the physics stops near, not at, the target
+    assert dev.max() < 0.01 and dev.max() > 1e-6, dev.max()
+
+    ver = pd.read_csv(run / "measurements" / "verification.csv", comment="#").groupby("pose").last()
+    vplan = pd.read_csv(run / "selection-verification.csv", comment="#").set_index("pose")
+    blocked = vplan.index[vplan["q_fr3_joint1"] > 1.3][0]  # behind the virtual obstacle
+    hidden = vplan.index[vplan["q_fr3_joint7"] > 2.0][0]  # markers turned away from the mocap
+    assert ver.loc[blocked, "status"] == "unreachable", ver.loc[blocked]
+    assert "cartesian_reflex" in ver.loc[blocked, "message"], ver.loc[blocked, "message"]
+    assert ver.loc[hidden, "status"] == "tracker_lost", ver.loc[hidden]
+    assert (ver["status"] == "ok").sum() >= 4, ver["status"]
+
+    calib("identify", str(run))
+    calib("verify", str(run))
+    doc = yaml.safe_load((run / "verification.yaml").read_text())
+    assert doc["nominal"]["mean"] > 0.8e-3, doc["nominal"]  # the true robot: 1 mm / 1.5 mrad per joint off nominal
+    assert doc["calibrated"]["mean"] < 0.2e-3, doc["calibrated"]  # mocap noise 0.1 mm per axis
+
+
+def test_joint_limit_reflex_answers_unreachable(campaign):
+    """A target past an FR3 limit: the arm's reflex becomes unreachable with its message; the next move works."""
+    run, cell = campaign
+    argv = cell.bridge("--allow-unchecked-moves").replace("{python}", sys.executable).replace("{run}", str(run))
+    p = subprocess.Popen(argv.split(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, start_new_session=True)
+    joints = [f"fr3_joint{i}" for i in range(1, 8)]
+    good = dict(zip(joints, [0.0, -0.3, 0.0, -2.0, 0.0, 1.9, 0.5]))
+
+    def ask(i: int, op: str, **fields):
+        p.stdin.write(json.dumps({"id": i, "op": op} | fields) + "\n")
+        p.stdin.flush()
+        return json.loads(p.stdout.readline())
+
+    try:
+        assert ask(1, "hello", protocol=1, joints=joints, markers=[], set="calibration")["ok"]
+        a = ask(2, "move_to", q=good | {"fr3_joint4": -0.05}, pose="x", kind="measure", timeout=30)
+        assert not a["ok"] and a["error"] == "unreachable" and "joint_position_limits_violation" in a["message"], a
+        assert ask(3, "move_to", q=good, pose="y", kind="measure", timeout=30)["ok"]
+        assert ask(4, "shutdown")["ok"]
+        assert p.wait(timeout=20) == 0
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait(timeout=10)
+
+
+def test_bad_settings_name_the_field(tmp_path):
+    """A speed factor outside (0, 1] is one line naming cell.yaml's field."""
+    text = CELL.read_text().replace("speed_factor: 0.2", "speed_factor: 2.0")
+    cell = tmp_path / "cell.yaml"
+    cell.write_text(text)
+    (tmp_path / "fr3.urdf").write_text((CELL.parent / "fr3.urdf").read_text())
+    from calibcli.bridges.franky_bridge import load_settings
+    from calibcli.cell import load_cell
+    from calibcli.errors import CalibError
+
+    with pytest.raises(CalibError, match=r"measure\.franky\.speed_factor.*\(0, 1\]|\(0, 1\].*measure\.franky\.speed_factor"):
+        load_settings(load_cell(cell), {})
+    with pytest.raises(CalibError, match="tracker source"):
+        doc = yaml.safe_load(text)
+        doc["measure"]["franky"]["speed_factor"] = 0.5
+        doc["measure"]["franky"]["tracker"]["source"] = "laser"
+        cell.write_text(yaml.safe_dump(doc))
+        load_settings(load_cell(cell), {})
