@@ -178,7 +178,7 @@ def test_joint_limit_reflex_answers_unreachable(campaign):
 
 
 def test_bad_settings_name_the_field(tmp_path):
-    """A speed factor outside (0, 1] is one line naming cell.yaml's field."""
+    """A speed factor outside (0, 1], an unknown tracker: one line naming cell.yaml's field."""
     text = CELL.read_text().replace("speed_factor: 0.2", "speed_factor: 2.0")
     cell = tmp_path / "cell.yaml"
     cell.write_text(text)
@@ -187,9 +187,9 @@ def test_bad_settings_name_the_field(tmp_path):
     from calibcli.cell import load_cell
     from calibcli.errors import CalibError
 
-    with pytest.raises(CalibError, match=r"measure\.franky\.speed_factor.*\(0, 1\]|\(0, 1\].*measure\.franky\.speed_factor"):
+    with pytest.raises(CalibError, match=r"cell\.yaml: field measure\.franky\.speed_factor: .*maximum of 1"):
         load_settings(load_cell(cell), {})
-    with pytest.raises(CalibError, match="tracker source"):
+    with pytest.raises(CalibError, match=r"field measure\.franky\.tracker\.source: .*laser"):
         doc = yaml.safe_load(text)
         doc["measure"]["franky"]["speed_factor"] = 0.5
         doc["measure"]["franky"]["tracker"]["source"] = "laser"
