@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .pinocchio_q import configuration_map
+
+if TYPE_CHECKING:
+    from .run import RunContext
 
 
 @lru_cache(maxsize=8)
@@ -48,3 +52,13 @@ def gravity_torques(urdf_text: str, base_link: str, tool_link: str, joint_names:
         g = pin.computeGeneralizedGravity(model, data, full(q))
         out[i] = [g[model.joints[jid].idx_v] for jid in ids]
     return out
+
+
+def cell_gravity_torques(ctx: RunContext, Q: np.ndarray) -> np.ndarray:
+    """Gravity torques of a run's robot with its measurement tool, at each configuration (N, nj)."""
+    from .dynamics import with_dynamics
+
+    c = ctx.cell
+    text = with_dynamics(ctx.urdf.text, c.dynamics, ctx.urdf.path)  # robot.dynamics: inertials the URDF lacks
+    return gravity_torques(text, c.base_link, c.tool_link, list(ctx.model.joint_names), Q,
+                           c.gravity, c.tool_mass, c.tool_com)

@@ -12,12 +12,13 @@ from typing import Any
 
 import numpy as np
 
-from calibcli.artifacts import read_csv, sha256_file
+from calibcli.artifacts import sha256_file
+from calibcli.artifacts.selection import Selection
 from calibcli.drivers import PlannedPose, load_driver
 from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementLog, measurement_header
 from calibcli.progress import task
-from calibcli.run import MODEL, SELECTION, RunContext, load_context, measurement_path
+from calibcli.run import MODEL, RunContext, load_context, measurement_path, selection_path
 
 log = logging.getLogger(__name__)
 
@@ -34,17 +35,12 @@ class MeasureResult:
     driver: str
 
 
-def selection_path(run: Path, set_name: str) -> Path:
-    return run / (SELECTION if set_name == "calibration" else "selection-verification.csv")
-
-
 def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> tuple[list[PlannedPose], dict]:
     """The poses to visit: the run's selection for this set, else a seeded random draw of `poses`."""
     sel = selection_path(ctx.run, set_name)
     joints = list(ctx.model.joint_names)
     if sel.exists() and poses is None:
-        _, frame = read_csv(sel, "calib/selection", rerun=f"calib select {ctx.run}" +
-                            (" --set verification" if set_name == "verification" else ""))
+        frame = Selection.read(sel, rerun=Selection.remake(ctx.run, set_name)).table
         cols = [f"q_{j}" for j in joints]
         missing = [c for c in cols if c not in frame.columns]
         if missing:
@@ -98,7 +94,8 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
     header_meta: dict[str, Any] = {"plan": plan_info, "joints": joints, "markers": markers} | drv.meta()
     try:
         mlog = MeasurementLog.open(out, joints, markers,
-                                   measurement_header(out, driver, set_name, inputs, header_meta), restart=restart)
+                                   measurement_header(out, driver, set_name, inputs, header_meta), restart=restart,
+                                   points=not ctx.cell.fixed_points.empty)
     except BaseException:
         drv.close()
         raise
@@ -138,7 +135,7 @@ def _import(ctx: RunContext, cls, set_name: str, options: dict, out: Path, t0: f
         inputs = {"model": ctx.run / MODEL} | ({"source": source} if source and source.is_file() else {})
         header = measurement_header(out, cls.name, set_name, inputs,
                                     {"plan": {"source": "import"}, "joints": joints, "markers": markers} | drv.meta())
-        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True)
+        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True, points=not ctx.cell.fixed_points.empty)
         n = 0
         for reading in drv.readings([]):
             mlog.append(reading)

@@ -11,7 +11,7 @@ from conftest import SMALL_ARM_URDF, example_cell, write_cell
 from test_cell import BAD
 from typer.testing import CliRunner
 
-from calibcli.app import COMMANDS, app
+from calibcli.app import app
 from calibcli.artifacts import input_sha256, sha256_file
 from calibcli.cell import load_cell
 from calibcli.errors import CalibError
@@ -85,7 +85,7 @@ def test_model_yaml_validates_against_its_schema(runner, tmp_path, small_cell):
     jsonschema.Draft202012Validator.check_schema(schema)
     jsonschema.Draft202012Validator(schema).validate(doc)
     validate(doc, "model", tmp_path / "run" / "model.yaml")  # calib's own one-line validator
-    doc["parameters"][0]["group"] = "offset"
+    doc["parameters"][0]["group"] = 3  # groups are open (a registered term brings its own), but strings
     with pytest.raises(CalibError, match="field parameters.0.group"):
         validate(doc, "model", tmp_path / "run" / "model.yaml")
 
@@ -198,7 +198,8 @@ def test_load_context_without_model(tmp_path):
 
 def test_help_and_version(runner):
     result = ok(runner.invoke(app, ["--help"]))
-    for name, _ in COMMANDS:
+    for name in ("model", "sample", "select", "measure", "identify", "verify", "export-urdf", "predict",
+                 "report"):
         assert name in result.stdout
     assert ok(runner.invoke(app, ["model", "--help"])).stdout.count("--cell") >= 1
     assert ok(runner.invoke(app, ["--version"])).stdout.startswith("calib ")

@@ -34,6 +34,9 @@ from typing import Any
 
 import numpy as np
 
+from ..sim_settings import TruthSettings
+
+TRUTH = TruthSettings()  # the simulated robot's error defaults (those of --driver sim)
 #: indices in libfranka's error array (franka::Errors)
 JOINT_LIMITS_ERROR = 0
 CARTESIAN_REFLEX_ERROR = 7
@@ -85,16 +88,14 @@ class SimCell:
     def __init__(self, args: argparse.Namespace):
         from ..run import load_context
         from ..se3 import exp6
-        from ..simulation import TruthSettings, truth_for_run
+        from ..simulation import truth_for_run
 
         self.ctx = ctx = load_context(Path(args.run))
         model = ctx.model
         self.joints = list(model.joint_names)
         if len(self.joints) != 7:
             raise SystemExit(f"franky_sim_cell: franky-sim simulates an FR3 (7 joints); the run has {len(self.joints)}")
-        self.truth = truth_for_run(ctx, TruthSettings(seed=args.seed, placement_translation=args.placement_error,
-                                                      placement_rotation=args.rotation_error,
-                                                      marker=args.marker_error))
+        self.truth = truth_for_run(ctx, TruthSettings.from_options(vars(args)))
         self.noise = ctx.cell.tracker_noise if args.noise is None else args.noise
         self.rng = np.random.default_rng(args.seed + 1)
         self.lower, self.upper = np.asarray(model.lower), np.asarray(model.upper)
@@ -258,9 +259,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mocap-port", type=int, default=1340)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--noise", type=float, default=None, help="[m] mocap noise per axis (default: the cell's)")
-    ap.add_argument("--placement-error", type=float, default=1.0e-3)
-    ap.add_argument("--rotation-error", type=float, default=1.5e-3)
-    ap.add_argument("--marker-error", type=float, default=0.5e-3)
+    ap.add_argument("--placement-error", type=float, default=TRUTH.placement_translation)
+    ap.add_argument("--rotation-error", type=float, default=TRUTH.placement_rotation)
+    ap.add_argument("--marker-error", type=float, default=TRUTH.marker)
     ap.add_argument("--reflex", default="", help='virtual obstacles, e.g. "fr3_joint1>1.2"')
     ap.add_argument("--occlude", default="", help='where the mocap sees no marker, e.g. "fr3_joint1<-1.0"')
     args = ap.parse_args(argv)

@@ -8,6 +8,10 @@ from typing import Optional
 import typer
 
 from ..console import print_table, stage_command
+from ..sim_settings import TruthSettings
+from .args import cell_option, run_argument
+
+TRUTH = TruthSettings()  # the simulated robot's error defaults
 
 SIM = "Simulated robot (--driver sim)"
 FILES = "Files (--driver csv / rosbag)"
@@ -16,9 +20,9 @@ LIVE = "Live robot (--driver exec)"
 
 @stage_command
 def command(
-    run: Optional[Path] = typer.Argument(None, help="Run folder (made by `calib model`). Default: runs/<cell name>/ with --cell."),
-    cell: Optional[Path] = typer.Option(None, "--cell", "-c", help="Work in runs/<cell name>/, building its model first if needed."),
-    driver: str = typer.Option("sim", "--driver", "-d", help="sim, csv, rosbag, exec, or a plugin's name."),
+    run: Optional[Path] = run_argument("Run folder (made by `calib model`)."),
+    cell: Optional[Path] = cell_option(),
+    driver: str = typer.Option("sim", "--driver", "-d", help="sim, csv, rosbag, exec, ros, or a plugin's name."),
     set_name: str = typer.Option("calibration", "--set", help="calibration or verification."),
     poses: Optional[int] = typer.Option(None, help="Random poses inside the joint ranges instead of the selection."),
     seed: int = typer.Option(0, help="Seed of the simulated robot, its noise and random poses."),
@@ -27,14 +31,16 @@ def command(
     noise: Optional[float] = typer.Option(None, help="Tracker noise [m] per axis (default: cell's tracker.noise).", rich_help_panel=SIM),
     dropouts: float = typer.Option(0.0, help="Probability that a marker is not seen.", rich_help_panel=SIM),
     outliers: float = typer.Option(0.0, help="Probability of a 5-20 mm tracker glitch per marker.", rich_help_panel=SIM),
-    compliance: float = typer.Option(0.0, help="Typical joint compliance [rad/(N m)] of the true robot.", rich_help_panel=SIM),
-    backlash: float = typer.Option(0.0, help="Typical joint half play [rad] of the true robot.", rich_help_panel=SIM),
-    placement_error: float = typer.Option(1.0e-3, help="1-sigma translation error per joint placement [m].", rich_help_panel=SIM),
-    rotation_error: float = typer.Option(1.5e-3, help="1-sigma rotation error per joint placement [rad].", rich_help_panel=SIM),
-    marker_error: float = typer.Option(0.5e-3, help="1-sigma error of each marker point [m].", rich_help_panel=SIM),
+    compliance: float = typer.Option(TRUTH.compliance, help="Typical joint compliance [rad/(N m)] of the true robot.", rich_help_panel=SIM),
+    backlash: float = typer.Option(TRUTH.backlash, help="Typical joint half play [rad] of the true robot.", rich_help_panel=SIM),
+    placement_error: float = typer.Option(TRUTH.placement_translation, help="1-sigma translation error per joint placement [m].", rich_help_panel=SIM),
+    rotation_error: float = typer.Option(TRUTH.placement_rotation, help="1-sigma rotation error per joint placement [rad].", rich_help_panel=SIM),
+    marker_error: float = typer.Option(TRUTH.marker, help="1-sigma error of each marker point [m].", rich_help_panel=SIM),
     delay: float = typer.Option(0.0, help="Seconds to wait per pose (rehearse a campaign's timing).", rich_help_panel=SIM),
     file: Optional[Path] = typer.Option(None, "--file", help="CSV file to import.", rich_help_panel=FILES),
     map_file: Optional[Path] = typer.Option(None, "--map", help="Column map YAML for --driver csv.", rich_help_panel=FILES),
+    positions: Optional[str] = typer.Option(None, "--positions", help="--driver mukca: only these tool positions (comma-separated).", rich_help_panel=FILES),
+    skip_positions: Optional[str] = typer.Option(None, "--skip-positions", help="--driver mukca: all tool positions but these.", rich_help_panel=FILES),
     bag: Optional[Path] = typer.Option(None, "--bag", help="ROS 1/2 bag to replay (--driver rosbag).", rich_help_panel=FILES),
     bridge: Optional[str] = typer.Option(None, "--command", help="Bridge process speaking calib's JSON-lines protocol ({run}, {set}, {python} are filled in).", rich_help_panel=LIVE),
     timeout: Optional[float] = typer.Option(None, help="Seconds a bridge may take for move_to and reads (default: measure.exec.timeout, 30).", rich_help_panel=LIVE),
@@ -50,6 +56,7 @@ def command(
     options = {"noise": noise, "dropouts": dropouts, "outliers": outliers, "compliance": compliance,
                "backlash": backlash, "placement_error": placement_error, "rotation_error": rotation_error,
                "marker_error": marker_error, "delay": delay, "file": file, "map": map_file, "bag": bag,
+               "positions": positions, "skip_positions": skip_positions,
                "command": bridge, "timeout": timeout, "settle_timeout": settle_timeout, "max_std": max_std}
     res = run_measure(run, driver, set_name, options, poses=poses, seed=seed, restart=restart, retries=retries)
     rows = [[k, v] for k, v in sorted(res.counts.items())]
