@@ -38,6 +38,7 @@ VERIFICATION_FIGURE = "verification.png"  # calib verify and the report
 MARKER_ERRORS_FIGURE = "errors-per-marker.png"
 HISTOGRAM_FIGURE = "error-histogram.png"
 RESIDUALS_FIGURE = "residuals.png"
+UNCERTAINTY_FIGURE = "uncertainty.png"  # the report's workspace map of the predicted uncertainty
 FIXED_POINTS_FIGURE = "fixed-points-{}.png"  # one per tool position: consistency before/after (calib verify)
 FIGURES = {  # file -> what it shows
     SAMPLES_FIGURE: "the sampled configurations",
@@ -45,6 +46,7 @@ FIGURES = {  # file -> what it shows
     MARKER_ERRORS_FIGURE: "error per marker and pose",
     HISTOGRAM_FIGURE: "histogram of the verification errors",
     RESIDUALS_FIGURE: "calibration residuals per marker",
+    UNCERTAINTY_FIGURE: "predicted tool position uncertainty over the workspace",
 }
 
 

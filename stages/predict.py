@@ -1,4 +1,8 @@
-"""`calib predict`: where the calibrated robot really puts its markers and tool, per joint row."""
+"""`calib predict`: where the calibrated robot really puts its markers and tool, per joint row.
+
+Each position comes with its 95 % bound (<marker>_u95, tool_u95 [m]): the radius within which
+the true position lies with 95 % probability given the identified parameters' covariance.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from calibcli.artifacts import write_csv
-from calibcli.calibrated import load_calibrated
+from calibcli.calibrated import load_calibrated, visiting_directions
 from calibcli.drivers.csvfile import check_joint_values
 from calibcli.errors import CalibError
 from calibcli.run import IDENTIFIED, MODEL, PREDICTIONS, load_context
@@ -56,7 +60,9 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
         raise CalibError(f"'{frame[cols[k]].iloc[i]}' is not a number", joints_file, f"row {i + 2}, column {cols[k]}")
     rows = [str(i + 2) for i in range(len(Q))]
     check_joint_values(Q, ctx, joints_file, rows, cols)
-    P, T = robot.predict(Q)  # rows in visiting order give the approach side of every joint
+    D = visiting_directions(Q)  # rows in visiting order give the approach side of every joint
+    P, T = robot.predict(Q, D)
+    U, U_tool = robot.bounds(Q, D)
     out_frame = pd.DataFrame({"pose": frame["pose"].astype(str) if "pose" in frame.columns else
                               [f"p{i + 1:04d}" for i in range(len(Q))]})
     for j, m in enumerate(ctx.model.marker_names):
@@ -67,8 +73,12 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
     quats = np.array([_quaternion(t[:3, :3]) for t in T]) if len(T) else np.zeros((0, 4))
     for c, name in enumerate(("qw", "qx", "qy", "qz")):
         out_frame[f"tool_{name}"] = quats[:, c]
+    for j, m in enumerate(ctx.model.marker_names):
+        out_frame[f"{m}_u95"] = U[:, j]
+    out_frame["tool_u95"] = U_tool
     path = out or run / PREDICTIONS
     write_csv(path, "calib/predictions", out_frame,
               {"model": run / MODEL, "identified": run / IDENTIFIED, "joints": joints_file},
-              {"frame": "tracker", "tool_link": ctx.cell.tool_link})
+              {"frame": "tracker", "tool_link": ctx.cell.tool_link,
+               "u95": "95 % bound [m] of each predicted position from the identified parameters' covariance"})
     return PredictResult(path, len(Q))
