@@ -32,12 +32,12 @@ def serve(handle: Callable[[dict[str, Any]], dict[str, Any] | None], stdin: Text
             if not isinstance(req, dict):
                 raise ValueError("not an object")
         except ValueError:
-            out.write(json.dumps({"id": 0} | fail("bad_request", "requests are JSON objects")) + "\n")
+            out.write(json.dumps({"id": 0, **fail("bad_request", "requests are JSON objects")}) + "\n")
             out.flush()
             continue
         answer = handle(req)
         if answer is not None:
-            out.write(json.dumps({"id": req.get("id", 0)} | answer) + "\n")
+            out.write(json.dumps({"id": req.get("id", 0), **answer}) + "\n")
             out.flush()
         if req.get("op") == "shutdown":
             break

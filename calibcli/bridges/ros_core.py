@@ -8,7 +8,6 @@ without ROS. Standard library only, Python 3.8+ (it runs under ROS's Python, oft
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import threading
@@ -17,11 +16,13 @@ from collections import deque
 from typing import Any, Deque, Dict, List, Optional, Sequence, Tuple
 
 try:
+    from .protocol import PROTOCOL
+    from .protocol import serve as serve_protocol
     from .ros_tracker import ConfigError, TrackerTopics, robust_mean
 except ImportError:  # run as a script by ROS's Python: this folder is sys.path[0]
+    from protocol import PROTOCOL  # type: ignore[no-redef]
+    from protocol import serve as serve_protocol  # type: ignore[no-redef]
     from ros_tracker import ConfigError, TrackerTopics, robust_mean  # type: ignore[no-redef]
-
-PROTOCOL = 1
 WHERE = "measure.ros"
 NUMBERS: Dict[str, float] = {
     "speed": 0.5,  # [rad/s or m/s] fastest joint speed of a move: sets the trajectory's duration
@@ -348,30 +349,10 @@ class BridgeCore:
 
 def serve(core: BridgeCore, name: str, stdin: Any = None, stdout: Any = None) -> int:
     """Answer calib's requests until stdin closes or shutdown; 2 after a Fatal (message on stderr)."""
-    stdin = stdin or sys.stdin
-    stdout = stdout or sys.stdout
-    for line in stdin:
-        if not line.strip():
-            continue
-        try:
-            req = json.loads(line)
-            if not isinstance(req, dict):
-                raise ValueError("not an object")
-        except ValueError:
-            answer: Dict[str, Any] = {"id": 0, "ok": False, "error": "bad_request", "message": "requests are JSON objects"}
-            stdout.write(json.dumps(answer) + "\n")
-            stdout.flush()
-            continue
-        try:
-            answer = core.handle(req)
-        except Fatal as exc:
-            sys.stderr.write(f"{name}: {exc}\n")
-            sys.stderr.flush()
-            return 2
-        answer = dict(answer)
-        answer["id"] = req.get("id", 0)
-        stdout.write(json.dumps(answer) + "\n")
-        stdout.flush()
-        if req.get("op") == "shutdown":
-            break
+    try:
+        serve_protocol(core.handle, stdin, stdout)
+    except Fatal as exc:
+        sys.stderr.write(f"{name}: {exc}\n")
+        sys.stderr.flush()
+        return 2
     return 0
