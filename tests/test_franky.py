@@ -49,10 +49,10 @@ def calib(*args: str, check: bool = True, timeout: float = 300) -> subprocess.Co
 class SimCell:
     """The simulated cell as a child process in its own process group, stopped within a bound."""
 
-    def __init__(self, run: Path, *extra: str):
+    def __init__(self, run: Path, *extra: str, env: dict[str, str] | None = None):
         self.proc = subprocess.Popen([sys.executable, "-m", "calibcli.bridges.franky_sim_cell", str(run), *extra],
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                     start_new_session=True)
+                                     start_new_session=True, env=env)
         lines: queue.Queue[str] = queue.Queue()
         threading.Thread(target=lambda: [lines.put(x) for x in self.proc.stdout], daemon=True).start()
         try:
@@ -195,3 +195,72 @@ def test_bad_settings_name_the_field(tmp_path):
         doc["measure"]["franky"]["tracker"]["source"] = "laser"
         cell.write_text(yaml.safe_dump(doc))
         load_settings(load_cell(cell), {})
+
+
+def test_tracker_on_ros_topics(tmp_path):
+    """The tracker read from ROS 1 PointStamped topics through the ROS bridge's tracker logic; a missing topic
+    stops the campaign with one line listing what the graph publishes."""
+    _need("franky")
+    _need("franky_sim")
+    from ros_graph import RosGraph, require_ros1
+
+    require_ros1()
+    doc = yaml.safe_load(CELL.read_text())
+    names = list(doc["markers"])
+    doc["robot"]["urdf"] = str(CELL.parent / "fr3.urdf")
+    doc["measure"]["franky"]["tracker"] = {"source": "ros", "markers": {m: f"/fr3_mocap/{m}" for m in names},
+                                           "window": 0.3, "topic_timeout": 5.0}
+    run = tmp_path / "run"
+    cell_path = tmp_path / "cell.yaml"
+    cell_path.write_text(yaml.safe_dump(doc))
+    calib("model", str(run), "--cell", str(cell_path))
+    graph = RosGraph(tmp_path / "ros")
+    cell = None
+    try:
+        graph.master()
+        cell = SimCell(run, "--ros-topics", "/fr3_mocap", env=graph.env)
+        graph.wait_topics([f"/fr3_mocap/{m}" for m in names])
+        argv = cell.bridge("--allow-unchecked-moves").replace("{python}", sys.executable).replace("{run}", str(run))
+        p = subprocess.Popen(argv.split(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, start_new_session=True, env=graph.env)
+        joints = [f"fr3_joint{i}" for i in range(1, 8)]
+
+        def ask(i: int, op: str, **fields):
+            p.stdin.write(json.dumps({"id": i, "op": op} | fields) + "\n")
+            p.stdin.flush()
+            return json.loads(p.stdout.readline())
+
+        try:
+            assert ask(1, "hello", protocol=1, joints=joints, markers=names, set="calibration")["ok"]
+            q = dict(zip(joints, [0.2, -0.3, 0.1, -2.0, 0.2, 1.9, 0.5]))
+            assert ask(2, "move_to", q=q, pose="r1", kind="measure", timeout=30)["ok"]
+            assert ask(3, "wait_settled", timeout=10)["ok"]
+            got_q = ask(4, "read_joints")["q"]
+            got = ask(5, "read_markers", pose="r1")
+            assert ask(6, "shutdown")["ok"]
+            assert p.wait(timeout=20) == 0
+        finally:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait(timeout=10)
+        from calibcli.run import load_context
+        from calibcli.simulation import load_truth
+
+        ctx = load_context(run)
+        truth = load_truth(run).markers(ctx, np.array([[got_q[j] for j in joints]]), None)[0]
+        P = np.array([got["markers"][m] for m in names])
+        assert np.abs(P - truth).max() < 0.1e-3, np.abs(P - truth).max()  # 30 samples of 0.1 mm noise
+
+        doc["measure"]["franky"]["tracker"]["markers"]["m3"] = "/fr3_mocap/m9"
+        cell_path.write_text(yaml.safe_dump(doc))
+        calib("model", str(tmp_path / "bad"), "--cell", str(cell_path))
+        res = subprocess.run([str(Path(sys.executable).with_name("calib")), "measure", str(tmp_path / "bad"),
+                              "--driver", "exec", "--poses", "2", "--command", cell.bridge("--allow-unchecked-moves")],
+                             capture_output=True, text=True, timeout=120, env=graph.env)
+        lines = [x for x in res.stderr.splitlines() if x.strip()]
+        assert res.returncode == 1 and len(lines) == 1, res.stderr
+        assert "no node publishes /fr3_mocap/m9" in lines[0] and "/fr3_mocap/m1 (geometry_msgs/PointStamped)" in lines[0]
+    finally:
+        if cell is not None:
+            cell.stop()
+        graph.close()

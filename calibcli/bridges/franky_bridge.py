@@ -29,8 +29,12 @@ from .trackers import SOURCES, TrackerError, open_tracker
 
 DEFAULTS: dict[str, Any] = {"host": "172.16.0.2", "speed_factor": 0.2, "still_tolerance": 1.0e-4, "still_time": 0.3,
                             "joint_window": 0.1, "realtime": "ignore"}
-TRACKER_DEFAULTS: dict[str, Any] = {"source": "franky-sim", "port": 1340, "window": 0.2, "rate": 100.0,
-                                    "min_samples": 5}
+#: tracker settings per source (the first value: the default)
+TRACKER_DEFAULTS: dict[str, dict[str, Any]] = {
+    "franky-sim": {"port": 1340, "window": 0.2, "rate": 100.0, "min_samples": 5},
+    "ros": {"markers": None, "marker_array": None, "rigid_body": None, "window": 0.5, "min_samples": 3,
+            "scale": 1.0, "topic_timeout": 10.0},
+}
 N_JOINTS = 7
 
 
@@ -57,7 +61,7 @@ def _positive(value: Any, where: str, path: Path, upper: float | None = None) ->
     return float(value)
 
 
-def load_settings(cell: Any, overrides: dict[str, Any]) -> FrankySettings:
+def load_settings(cell: Any, overrides: dict[str, Any], markers: tuple[str, ...] = ()) -> FrankySettings:
     """Checked settings (CalibError naming the cell's field on a bad value)."""
     from ..errors import CalibError
 
@@ -77,16 +81,27 @@ def load_settings(cell: Any, overrides: dict[str, Any]) -> FrankySettings:
     tr = raw.get("tracker") or {}
     if not isinstance(tr, dict):
         raise CalibError("must be a mapping (source, window, ...)", cell.path, "field measure.franky.tracker")
-    bad = sorted(set(tr) - set(TRACKER_DEFAULTS))
-    if bad:
-        raise CalibError(f"unknown setting {bad[0]!r}; the settings are {', '.join(TRACKER_DEFAULTS)}", cell.path,
-                         "field measure.franky.tracker")
-    tr = TRACKER_DEFAULTS | tr | ({"port": overrides["tracker_port"]} if overrides.get("tracker_port") else {})
-    if tr["source"] not in SOURCES:
-        raise CalibError(f"unknown tracker source {tr['source']!r}; use one of {', '.join(SOURCES)}", cell.path,
+    source = tr.get("source", "franky-sim")
+    if source not in SOURCES:
+        raise CalibError(f"unknown tracker source {source!r}; use one of {', '.join(SOURCES)}", cell.path,
                          "field measure.franky.tracker.source")
-    for k in ("window", "rate", "min_samples", "port"):
-        _positive(tr[k], f"tracker.{k}", cell.path)
+    keys = TRACKER_DEFAULTS[source]
+    bad = sorted(set(tr) - set(keys) - {"source"})
+    if bad:
+        raise CalibError(f"unknown setting {bad[0]!r} for source {source}; its settings are {', '.join(keys)}",
+                         cell.path, "field measure.franky.tracker")
+    port = {"port": overrides["tracker_port"]} if overrides.get("tracker_port") and "port" in keys else {}
+    tr = {"source": source} | keys | tr | port
+    for k in ("window", "rate", "min_samples", "port", "scale", "topic_timeout"):
+        if k in keys:
+            _positive(tr[k], f"tracker.{k}", cell.path)
+    if source == "ros":
+        from .ros_tracker import ConfigError, TrackerTopics
+
+        try:
+            TrackerTopics(tr, list(markers), "measure.franky.tracker")
+        except ConfigError as exc:
+            raise CalibError(exc.message, cell.path, f"field {exc.field}") from None
     return FrankySettings(v["host"], _positive(v["speed_factor"], "speed_factor", cell.path, 1.0),
                           _positive(v["still_tolerance"], "still_tolerance", cell.path),
                           _positive(v["still_time"], "still_time", cell.path),
@@ -212,7 +227,7 @@ class FrankyBridge:
         self.args = args
         self.ctx = load_context(Path(args.run))
         self.s = load_settings(self.ctx.cell, {"host": args.host, "speed_factor": args.speed_factor,
-                                               "tracker_port": args.tracker_port})
+                                               "tracker_port": args.tracker_port}, self.ctx.model.marker_names)
         chain = self.ctx.urdf.chain(self.ctx.cell.base_link, self.ctx.cell.tool_link)
         self.arm_joints = [j.name for j in chain if j.movable]
         self.joints = list(self.ctx.model.joint_names)
@@ -232,6 +247,8 @@ class FrankyBridge:
                                            "moves yourself")
         self.arm = FrankyArm(self.s)
         self.tracker = open_tracker(self.s.tracker, self.s.host, self.markers)
+        if hasattr(self.tracker, "start"):
+            self.tracker.start()  # topics checked now: a missing one ends the campaign before any move
         return {"ok": True, "protocol": PROTOCOL, "name": f"calib franky bridge ({self.s.host})",
                 "speed_factor": self.s.speed_factor}
 

@@ -13,7 +13,9 @@ frame plus noise over TCP (JSON lines, port --mocap-port on the robot's address)
 franky-sim enforces no safety limit; like a real FR3 this cell aborts a motion by a reflex when the
 commanded joints leave the joint limits (joint_position_limits_violation), and --reflex "JOINT>VALUE"
 adds a virtual obstacle (cartesian_reflex when a motion takes the measured joint across VALUE). --occlude
-"JOINT>VALUE" hides every marker from the mocap there. Prints "ready HOST PORT" when it serves; ends
+"JOINT>VALUE" hides every marker from the mocap there. --ros-topics PREFIX also publishes the mocap
+as a ROS 1 tracker would: one geometry_msgs/PointStamped per marker on PREFIX/<marker> at --rate Hz
+(nothing for a hidden marker). Prints "ready HOST PORT" when it serves; ends
 on SIGTERM or SIGINT, or when the process that started it ends.
 """
 
@@ -251,6 +253,26 @@ def serve_mocap(cell: SimCell, sock: socket.socket, stop: threading.Event) -> No
                 f.flush()
 
 
+def publish_ros(cell: SimCell, prefix: str, rate: float, stop: threading.Event) -> None:
+    """The mocap on ROS 1 topics (PointStamped per marker, frame `tracker`) until stop is set."""
+    from .ros1_sim import import_rospy
+
+    rospy = import_rospy()
+    from geometry_msgs.msg import PointStamped
+
+    rospy.init_node("franky_sim_mocap", anonymous=True, disable_signals=True)
+    pubs = {m: rospy.Publisher(f"{prefix}/{m}", PointStamped, queue_size=20) for m in cell.ctx.model.marker_names}
+    while not stop.is_set():
+        stamp = rospy.Time.now()
+        for m, p in cell.markers_now().items():
+            if p is not None:
+                msg = PointStamped()
+                msg.header.stamp, msg.header.frame_id = stamp, "tracker"
+                msg.point.x, msg.point.y, msg.point.z = p
+                pubs[m].publish(msg)
+        time.sleep(1.0 / rate)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m calibcli.bridges.franky_sim_cell", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -264,6 +286,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--marker-error", type=float, default=TRUTH.marker)
     ap.add_argument("--reflex", default="", help='virtual obstacles, e.g. "fr3_joint1>1.2"')
     ap.add_argument("--occlude", default="", help='where the mocap sees no marker, e.g. "fr3_joint1<-1.0"')
+    ap.add_argument("--ros-topics", default="", help="also publish the mocap on ROS 1 topics PREFIX/<marker>")
+    ap.add_argument("--rate", type=float, default=100.0, help="[Hz] of the ROS topics")
     args = ap.parse_args(argv)
     from ..errors import CalibError
 
@@ -279,6 +303,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         sock = socket.create_server((host, args.mocap_port))
         threading.Thread(target=serve_mocap, args=(cell, sock, stop), daemon=True).start()
+        if args.ros_topics:
+            threading.Thread(target=publish_ros, args=(cell, args.ros_topics.rstrip("/"), args.rate, stop),
+                             daemon=True).start()
         print(f"ready {host} {args.mocap_port}", flush=True)
         cell.run(stop)
     finally:

@@ -1,6 +1,9 @@
 """Marker sources a bridge reads the tracker from: each averages a window of frames into one reading.
 
-`open_tracker(settings, host)` builds the source named by `measure.franky.tracker.source`:
+`open_tracker(settings, host, names)` builds the source named by `measure.franky.tracker.source`:
+  ros          ROS 1 topics: PointStamped per marker, a MarkerArray, or a rigid body (PoseStamped,
+               TransformStamped, tf), what mocap_optitrack and vrpn_client_ros publish; read with the
+               ROS bridge's own tracker logic (ros_tracker, ros_core)
   franky-sim   the mocap of calib's simulated Franka cell (calibcli.bridges.franky_sim_cell): TCP on the
                robot's address, the true marker points plus noise
 """
@@ -9,12 +12,14 @@ from __future__ import annotations
 
 import json
 import socket
+import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-SOURCES = ("franky-sim",)
+SOURCES = ("ros", "franky-sim")
+WHERE = "measure.franky.tracker"
 
 
 class TrackerError(Exception):
@@ -92,7 +97,71 @@ class SimMocap:
         self.file = self.sock = None
 
 
-def open_tracker(cfg: dict[str, Any], host: str, names: list[str]) -> SimMocap:
+class RosTopics:
+    """The tracker on ROS 1 topics, read as `--driver ros` reads it (ros_tracker / ros_core / ros1_bridge).
+
+    cfg: the tracker section with `markers`, `marker_array` or `rigid_body` (as in measure.ros),
+    plus `window`, `min_samples`, `scale` and `topic_timeout`; ROS_MASTER_URI says where the master is.
+    """
+
+    def __init__(self, cfg: dict[str, Any], names: list[str]):
+        from .ros_tracker import TrackerTopics
+
+        self.topics = TrackerTopics(cfg, names, WHERE)  # ConfigError on a bad setting
+        self.window = float(cfg.get("window", 0.5))
+        self.min_samples = int(cfg.get("min_samples", 3))
+        self.scale = float(cfg.get("scale", 1.0))
+        self.topic_timeout = float(cfg.get("topic_timeout", 10.0))
+        self.buffer: Any = None
+        self.subs: list[Any] = []
+
+    def start(self) -> None:
+        """Join the ROS graph and subscribe; SystemExit naming what the graph has when a topic is missing or wrong."""
+        from .ros1_bridge import subscribe_tracker
+        from .ros1_sim import import_rospy
+        from .ros_core import MarkerBuffer
+
+        rospy = import_rospy()
+        import rosgraph
+
+        uri = rosgraph.get_master_uri()
+        if not rosgraph.is_master_online():
+            raise SystemExit(f"franky_bridge: no ROS master at {uri} (ROS_MASTER_URI) for the tracker topics")
+        rospy.init_node("calib_franky_bridge", anonymous=True, disable_signals=True)
+        deadline = time.monotonic() + self.topic_timeout
+        pubs = dict(rospy.get_published_topics())
+        while any(t not in pubs for t in self.topics.roles) and time.monotonic() < deadline:
+            time.sleep(0.1)
+            pubs = dict(rospy.get_published_topics())
+        listing = ", ".join(f"{t} ({ty})" for t, ty in sorted(pubs.items())) or "none"
+        for topic, role in self.topics.roles.items():
+            if topic not in pubs:
+                raise SystemExit(f"franky_bridge: no node publishes {topic} ({role}, {WHERE} in the cell) on the ROS "
+                                 f"master {uri}; published topics: {listing}")
+            why = self.topics.check_type(topic, pubs[topic])
+            if why:
+                raise SystemExit(f"franky_bridge: {why}")
+        self.buffer = MarkerBuffer(self.topics, self.scale)
+        self.subs = subscribe_tracker(self.buffer, pubs)
+
+    def read(self) -> Averaged:
+        """Average `window` s of tracker messages from now (the arm stands still)."""
+        if self.buffer is None:
+            self.start()
+        t0 = time.monotonic()
+        time.sleep(self.window)
+        a = self.buffer.average(t0, time.monotonic(), self.min_samples)
+        return Averaged(a["markers"], a["std"])
+
+    def close(self) -> None:
+        for s in self.subs:
+            s.unregister()
+        self.subs = []
+
+
+def open_tracker(cfg: dict[str, Any], host: str, names: list[str]) -> SimMocap | RosTopics:
     """The marker source `cfg` (measure.franky.tracker, already checked) describes."""
+    if cfg["source"] == "ros":
+        return RosTopics(cfg, names)
     return SimMocap(host, int(cfg.get("port", 1340)), names, float(cfg.get("window", 0.2)),
                     float(cfg.get("rate", 100.0)), int(cfg.get("min_samples", 5)))

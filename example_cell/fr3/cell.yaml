@@ -55,7 +55,8 @@ measure:
     still_tolerance: 1.0e-4 # [rad] settled when every joint stays within this band (peak to peak) ...
     still_time: 0.3       # [s] ... for this long
     joint_window: 0.1     # [s] read_joints averages the robot state over this
-    tracker:              # where the markers come from
+    tracker:              # where the markers come from (a real cell: source: ros and the tracker's topics,
+      #                     e.g. markers: {m1: /tracker/m1, ...}; see docs/measure.md)
       source: franky-sim  # the simulated cell's mocap (python -m calibcli.bridges.franky_sim_cell)
       window: 0.2         # [s] averaged per pose
       rate: 100           # [Hz]
