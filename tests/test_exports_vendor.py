@@ -1,0 +1,165 @@
+"""Round trips of the vendor exports: ur_description's kinematics YAML on the UR10e cell (composed by
+hand with R = Rz(yaw) Ry(pitch) Rx(roll), and read through xacro as ur_description's macro does) and
+franka_description's kinematics.yaml on the Panda cell (through its franka-kinematics macro form),
+forward kinematics independent of calib's chain, compared with calib's predictions at 1e-9 m."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+from core_fixtures import cli, err_text, identify, sim_run, ur10e_identified
+from export_fixtures import (
+    TOL,
+    chain_names,
+    export,
+    markers_from,
+    panda_identified,
+    pinocchio_tool,
+    predictions,
+    turn_z,
+    urdf_joints,
+    urdf_origin,
+    xacro_urdf,
+)
+
+
+@pytest.fixture(scope="module")
+def ur10e(tmp_path_factory):
+    return ur10e_identified(tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def panda(tmp_path_factory):
+    return panda_identified(tmp_path_factory)
+
+
+# ---------------------------------------------------------------- ur_description
+UR_KEYS = ["shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3"]
+
+
+def test_ur_yaml_round_trip(ur10e):
+    """ur_description's macro: origin of joint k from kinematics[key], then a turn about +z."""
+    export(ur10e, "ur")
+    kin = yaml.safe_load((ur10e / "ur_kinematics.yaml").read_text())["kinematics"]
+    assert set(kin) == set(UR_KEYS) | {"hash"} and kin["hash"].startswith("calib_export_")
+    ctx, Q, pred = predictions(ur10e)
+    joints = urdf_joints(ctx.urdf.text)
+    tail = chain_names(joints, "wrist_3_link", ctx.cell.tool_link)
+    T_tail = np.eye(4)
+    for n in tail:  # the description's own fixed joints after wrist_3, as the user's URDF has them
+        T_tail = T_tail @ joints[n][3]
+    frames = []
+    for q in Q:
+        T = np.eye(4)
+        for key, qk in zip(UR_KEYS, q):
+            e = kin[key]
+            T = T @ urdf_origin(e["x"], e["y"], e["z"], e["roll"], e["pitch"], e["yaw"]) @ turn_z(qk)
+        frames.append(T @ T_tail)
+    assert np.abs(markers_from(ur10e, np.array(frames)) - pred).max() < TOL
+
+
+UR_MACRO = """<?xml version="1.0"?>
+<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="ur">
+  <!-- like ur_description's ur_common.xacro + ur_macro.xacro: six origins from kinematics: -->
+  <xacro:property name="sec_kinematics" value="${{xacro.load_yaml('{file}')['kinematics']}}"/>
+  <xacro:property name="kinematics_hash" value="${{sec_kinematics['hash']}}"/>
+  <link name="base_link_inertia"/>
+  {links}
+  {joints}
+</robot>
+"""
+
+
+def test_ur_yaml_through_xacro(ur10e, tmp_path):
+    """The same file read by xacro's load_yaml, as ur_description's macro does, then Pinocchio's FK."""
+    out = export(ur10e, "ur", tmp_path / "k.yaml")
+    assert "does not match the robot's calibration" in out  # the hash policy is told
+    links = ["shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link"]
+    names = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+             "wrist_3_joint"]
+    parents = ["base_link_inertia"] + links[:-1]
+    joints = "\n  ".join(
+        f'<joint name="{n}" type="revolute"><parent link="{p}"/><child link="{c}"/>'
+        f'<origin xyz="${{sec_kinematics[\'{k}\'][\'x\']}} ${{sec_kinematics[\'{k}\'][\'y\']}} ${{sec_kinematics[\'{k}\'][\'z\']}}" '
+        f'rpy="${{sec_kinematics[\'{k}\'][\'roll\']}} ${{sec_kinematics[\'{k}\'][\'pitch\']}} ${{sec_kinematics[\'{k}\'][\'yaw\']}}"/>'
+        f'<axis xyz="0 0 1"/><limit lower="-6.3" upper="6.3" effort="1" velocity="1"/></joint>'
+        for n, p, c, k in zip(names, parents, links, UR_KEYS))
+    text = xacro_urdf(UR_MACRO.format(file=tmp_path / "k.yaml", links="".join(f'<link name="{x}"/>' for x in links),
+                                      joints=joints), tmp_path)
+    ctx, Q, pred = predictions(ur10e, n=10)
+    frames = pinocchio_tool(text, "base_link_inertia", "wrist_3_link", names, Q)
+    assert ctx.cell.tool_link == "flange" and np.allclose(ctx.urdf.joints["flange_joint"].origin, np.eye(4))
+    assert np.abs(markers_from(ur10e, frames) - pred).max() < TOL
+
+
+# ---------------------------------------------------------------- franka_description
+FRANKA_ARM = """<?xml version="1.0"?>
+<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="panda">
+  <!-- like franka_description's franka_arm.xacro with its franka-kinematics macro (utils.xacro) -->
+  <xacro:macro name="franka-kinematics" params="config name">
+    <xacro:property name="kinematics" value="${config[name]['kinematic']}" lazy_eval="false"/>
+    <origin rpy="${kinematics.roll} ${kinematics.pitch} ${kinematics.yaw}"
+            xyz="${kinematics.x} ${kinematics.y} ${kinematics.z}"/>
+  </xacro:macro>
+  <xacro:property name="kin" value="${xacro.load_yaml('FILE')}"/>
+  <link name="link0"/><link name="link1"/><link name="link2"/><link name="link3"/><link name="link4"/>
+  <link name="link5"/><link name="link6"/><link name="link7"/><link name="link8"/>
+  JOINTS
+  <joint name="joint8" type="fixed">
+    <xacro:franka-kinematics name="joint8" config="${kin}"/>
+    <parent link="link7"/><child link="link8"/>
+  </joint>
+</robot>
+"""
+
+
+def test_franka_yaml_round_trip(panda, tmp_path):
+    export(panda, "franka", tmp_path / "kinematics.yaml")
+    doc = yaml.safe_load((tmp_path / "kinematics.yaml").read_text())
+    assert list(doc) == [f"joint{i}" for i in range(1, 9)]
+    assert all(set(doc[k]["kinematic"]) == {"x", "y", "z", "roll", "pitch", "yaw"} for k in doc)
+    joints = "\n  ".join(
+        f'<joint name="joint{i}" type="revolute"><xacro:franka-kinematics name="joint{i}" config="${{kin}}"/>'
+        f'<parent link="link{i - 1}"/><child link="link{i}"/><axis xyz="0 0 1"/>'
+        f'<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>' for i in range(1, 8))
+    text = xacro_urdf(FRANKA_ARM.replace("FILE", str(tmp_path / "kinematics.yaml")).replace("JOINTS", joints),
+                      tmp_path)
+    ctx, Q, pred = predictions(panda)
+    assert ctx.cell.tool_link == "panda_link8"
+    frames = pinocchio_tool(text, "link0", "link8", [f"joint{i}" for i in range(1, 8)], Q)
+    assert np.abs(markers_from(panda, frames) - pred).max() < TOL
+
+
+def test_vendor_formats_refuse_other_robots(ur10e, panda):
+    r = cli("export-urdf", ur10e, "--format", "franka")
+    assert r.exit_code == 1 and "joint1" in err_text(r) and "--format urdf or xacro" in err_text(r)
+    r = cli("export-urdf", panda, "--format", "ur")
+    assert r.exit_code == 1 and "shoulder_pan_joint" in err_text(r)
+    assert not (panda / "ur_kinematics.yaml").exists()
+
+
+def test_ur_tool_correction_is_printed_and_exact(tmp_path):
+    """With the marker points held at the cell's values, identify corrects the fixed flange joint,
+    which ur_description's file cannot hold: the export prints the transform, and the description
+    with that transform between tool_link and the tool reproduces the predictions."""
+    run = sim_run(tmp_path / "run", poses=60)
+    identify(run, fix=("markers",))
+    out = export(run, "ur")
+    assert "cannot hold" in out
+    line = next(s for s in out.splitlines() if s.strip().startswith("xyz="))
+    xyz, rpy = ([float(v) for v in part.split('"')[1].split()] for part in line.split("rpy="))
+    C = urdf_origin(*xyz, *rpy)
+    assert np.linalg.norm(C[:3, 3]) > 1e-5  # a real correction
+    kin = yaml.safe_load((run / "ur_kinematics.yaml").read_text())["kinematics"]
+    ctx, Q, pred = predictions(run)
+    frames = []
+    for q in Q:
+        T = np.eye(4)
+        for key, qk in zip(UR_KEYS, q):
+            e = kin[key]
+            T = T @ urdf_origin(e["x"], e["y"], e["z"], e["roll"], e["pitch"], e["yaw"]) @ turn_z(qk)
+        frames.append(T @ ctx.urdf.joints["flange_joint"].origin @ C)
+    assert np.abs(markers_from(run, np.array(frames)) - pred).max() < TOL
+
+
