@@ -13,7 +13,7 @@ from calibcli.artifacts import input_path, sha256_file, write_yaml
 from calibcli.calibrated import CalibratedRobot, load_calibrated
 from calibcli.errors import CalibError
 from calibcli.exports import FORMATS, ExportOptions, Geometry, geometry
-from calibcli.run import CORRECTIONS, IDENTIFIED, MODEL, load_context
+from calibcli.run import CORRECTIONS, IDENTIFIED, MODEL, load_context, measurement_path
 from calibcli.se3 import exp6, matrix_to_rpy
 
 
@@ -55,17 +55,30 @@ def corrections(robot: CalibratedRobot) -> dict:
             "joints": rows, "note": note}
 
 
-def left_out_messages(geo: Geometry, run: Path, fmt: str) -> list[str]:
-    """What a geometric-only export leaves out of the identified model, and what still applies it."""
+def left_out_messages(robot: CalibratedRobot, geo: Geometry, run: Path, fmt: str) -> list[str]:
+    """What a geometric-only export leaves out of the identified model, how much that moves the
+    markers on the calibration poses, and what still applies the full model."""
     if not geo.left_out:
         return []
     from calibcli.terms import joint_term
 
     what = "; ".join(f"{t}: {next(iter(joint_term(t).groups.values()))}" for t in geo.left_out)
-    return [f"{' and '.join(geo.left_out)} {'were' if len(geo.left_out) > 1 else 'was'} identified ({what}), but "
-            f"the {fmt} export holds the geometric model only: robot descriptions have no place for them.",
-            f"`calib predict {run} --file joints.csv` (and calibcli.api's Run.predict) still apply the full model: "
-            "marker positions and tool poses for joint rows in visiting order, with the joint terms included."]
+    out = [f"{' and '.join(geo.left_out)} {'were' if len(geo.left_out) > 1 else 'was'} identified ({what}), but "
+           f"the {fmt} export holds the geometric model only: robot descriptions have no place for them."]
+    mpath = measurement_path(run, "calibration")
+    if mpath.is_file():
+        from calibcli.measurements import load_measurements
+
+        model = robot.model
+        data = load_measurements(mpath, list(model.joint_names), list(model.marker_names), rerun=f"calib measure {run}")
+        full = robot.predict(data.Q, data.direction)[0]
+        geometric = model.points_at(robot.theta, model.tool_frames(robot.theta, data.Q))
+        d = np.linalg.norm(full - geometric, axis=2)
+        out.append(f"On the calibration poses that leaves the markers {1e3 * np.sqrt(np.mean(d ** 2)):.3f} mm RMS "
+                   f"({1e3 * d.max():.3f} mm at most) from the full model's prediction.")
+    out.append(f"`calib predict {run} --file joints.csv` (and calibcli.api's Run.predict) still apply the full model: "
+               "marker positions and tool poses for joint rows in visiting order, with the joint terms included.")
+    return out
 
 
 def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, fmt: str = "urdf",
@@ -80,7 +93,7 @@ def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, fm
     path = out or run / spec.file
     inputs = {"model": run / MODEL, "identified": run / IDENTIFIED}
     messages = spec.write(geo, path, inputs, spec.schema, ExportOptions(tracker_root, tracker_frame))
-    messages = messages + left_out_messages(geo, run, fmt)
+    messages = messages + left_out_messages(robot, geo, run, fmt)
     record = {"path": os.path.relpath(path, run), "sha256": sha256_file(path)}
     if fmt == "urdf":
         doc = corrections(robot) | {"urdf": record | {"source": os.path.relpath(input_path(run / MODEL, ctx.doc, "urdf"), run)}}

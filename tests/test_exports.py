@@ -257,5 +257,7 @@ def test_compliance_is_left_out_and_predict_named(tmp_path):
     identify(run, model="geometric+compliance")
     out = export(run, "ur")
     assert "compliance was identified" in out and "geometric model only" in out and "calib predict" in out
+    mm = float(out.split("markers ")[1].split(" mm RMS")[0])
+    assert 0.01 < mm < 5  # the sag the export leaves out, measurable (4e-6 rad/(N m) on a UR10e)
 
 

@@ -26,7 +26,10 @@ def command(
 
     rows = [[c.name, c.unit if c.unit not in ("m", "rad") else f"m{c.unit}", show(c.before, c.unit),
              show(c.after, c.unit), show(c.change, c.unit), show(c.uncertainty, c.unit)] for c in res.moved]
-    print_table(f"{len(res.moved)} of {len(res.changes)} parameters moved by more than {sigmas:g} sigma "
-                f"({before} -> {after})", ["parameter", "unit", "before", "after", "change", "uncertainty"], rows)
+    title = f"{len(res.moved)} of {len(res.changes)} parameters moved by more than {sigmas:g} sigma ({before} -> {after})"
+    if rows:
+        print_table(title, ["parameter", "unit", "before", "after", "change", "uncertainty"], rows)
+    else:
+        typer.echo(title)
     dt, dr = res.tracker_shift
     typer.echo(f"tracker -> base moved {1e3 * dt:.3f} mm, {1e3 * dr:.3f} mrad (where the tracker stood; not compared)")

@@ -22,7 +22,7 @@ MACRO = "calib_joint_offsets"
 
 
 def offsets(geo: Geometry) -> dict[str, float]:
-    """Joint -> offset of every movable chain joint; refused when the model corrects more than offsets."""
+    """Joint -> offset of every calibrated joint; refused when the model corrects more than offsets."""
     worst = max(geo.joints, key=lambda j: float(np.abs(j.off_axis()).max()))
     if float(np.abs(worst.off_axis()).max()) > 0.0:
         d = worst.off_axis()
@@ -30,7 +30,7 @@ def offsets(geo: Geometry) -> dict[str, float]:
                          f"{1e3 * np.linalg.norm(d[:3]):.3f} mm, {1e3 * np.linalg.norm(d[3:]):.3f} mrad), which "
                          "joint offsets cannot carry: identify with `--free offsets` for an offsets-only model, "
                          "or export --format urdf, xacro, ur or franka")
-    return {j.name: j.offset for j in geo.joints if j.movable}
+    return {j.name: j.offset for j in geo.joints if j.motion is not None}
 
 
 def write(geo: Geometry, out: Path, inputs: dict[str, Path], schema: str, opts: ExportOptions) -> list[str]:
