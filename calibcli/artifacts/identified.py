@@ -23,10 +23,13 @@ class Identified(Artifact):
     counts: dict[str, int]  # free, unidentifiable
     parameters: list[dict[str, Any]]  # name, group, unit, estimate, status (+ std_error, flag, absorbed_by)
     correlation: dict[str, Any]
+    covariance: dict[str, Any] | None = None  # parameters, matrix: of the estimated parameters
     high_correlations: list[dict[str, Any]]
     rejected_readings: list[dict[str, Any]]
     timing: dict[str, float]
     theta: list[float]
+    unknowns: dict[str, float] | None = None  # the measurement kinds' own unknowns (fixed points ...)
+    model_choice: dict[str, Any] | None = None  # --model auto: candidates, folds, chosen, why
 
     def summary_rows(self) -> list[tuple[str, str]]:
         s, d, r = self.solver, self.data, self.residuals
