@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .calibrated import CalibratedRobot, load_calibrated
+from .calibrated import CalibratedRobot, load_calibrated, visiting_directions
 from .comparison import SIGMAS, Comparison, compare_runs
 from .errors import CalibError
 from .run import IDENTIFIED, RunContext, load_context
@@ -92,13 +92,24 @@ class Run:
         """Marker positions (N, M, 3) and tool_link poses (N, 4, 4) in the tracker frame, with the full
         identified model (compliance, backlash included). Q: (N, joints) or one row, in joint_names order;
         rows in visiting order (they give the approach sides), or `direction` (N, joints) of +-1/0."""
+        Q = self._joints(Q)
+        return self.robot.predict(Q, None if direction is None else np.atleast_2d(np.asarray(direction, float)))
+
+    def _joints(self, Q) -> np.ndarray:
         Q = np.atleast_2d(np.asarray(Q, float))
         if Q.shape[1] != len(self.joint_names):
             raise CalibError(f"Q has {Q.shape[1]} columns; this robot has {len(self.joint_names)} joints "
                              f"({', '.join(self.joint_names)})")
         if not np.all(np.isfinite(Q)):
             raise CalibError("Q holds NaN or infinite joint values")
-        return self.robot.predict(Q, None if direction is None else np.atleast_2d(np.asarray(direction, float)))
+        return Q
+
+    def bounds(self, Q, direction=None) -> tuple[np.ndarray, np.ndarray]:
+        """95 % bounds [m] of the predicted marker positions (N, M) and tool_link origins (N,), from
+        the identified parameters' covariance (the `_u95` columns of `calib predict`)."""
+        Q = self._joints(Q)
+        D = visiting_directions(Q) if direction is None else np.atleast_2d(np.asarray(direction, float))
+        return self.robot.bounds(Q, D)
 
     def export(self, fmt: str = "urdf", out: str | Path | None = None, tracker_root: bool = True,
                tracker_frame: str = "tracker") -> Path:

@@ -104,6 +104,11 @@ def test_predict_equals_the_cli(runs, tmp_path):
     for j, m in enumerate(run.marker_names):
         np.testing.assert_allclose(frame[[f"{m}_x", f"{m}_y", f"{m}_z"]].to_numpy(), markers[:, j], atol=1e-9)
     np.testing.assert_allclose(frame[["tool_x", "tool_y", "tool_z"]].to_numpy(), tool[:, :3, 3], atol=1e-9)
+    u, u_tool = run.bounds(Q)
+    for j, m in enumerate(run.marker_names):
+        np.testing.assert_allclose(frame[f"{m}_u95"].to_numpy(), u[:, j], rtol=1e-8)
+    np.testing.assert_allclose(frame["tool_u95"].to_numpy(), u_tool, rtol=1e-8)
+    assert np.all((u > 0) & (u < 1e-3))
     # one row works too, and is the first row's prediction
     np.testing.assert_allclose(run.predict(Q[0])[0][0], markers[0])
 

@@ -249,7 +249,10 @@ def test_exports_are_deterministic_and_carry_a_header(cell_run, tmp_path, fmt):
     assert f"schema: calib/export-{fmt}" in text and "identified: {path:" in text
     assert "calibration rising" not in text.replace("never <calibration rising>", "")
     doc = yaml.safe_load((cell_run / "corrections.yaml").read_text())
-    assert doc[("urdf" if fmt == "urdf" else "export")]["path"].endswith(b.name)
+    assert doc[("urdf" if fmt == "urdf" else "export")]["path"].endswith("b/file")
+    from calibcli.artifacts.corrections import Corrections
+
+    Corrections.read(cell_run / "corrections.yaml")  # the typed artifact reads it: schema-valid
 
 
 def test_compliance_is_left_out_and_predict_named(tmp_path):

@@ -1,4 +1,4 @@
-"""RUN/corrections.yaml (`calib export-urdf`): per-joint origin corrections applied to make calibrated.urdf."""
+"""RUN/corrections.yaml (`calib export-urdf`): per-joint origin corrections, and the file they were exported to."""
 
 from __future__ import annotations
 
@@ -18,7 +18,8 @@ class Corrections(Artifact):
     markers: dict[str, list[float]]
     joints: list[dict[str, Any]]  # joint, type, nominal, calibrated, delta (+ offset, compliance, backlash)
     note: str
-    urdf: dict[str, str]  # path, sha256, source
+    urdf: dict[str, str] | None = None  # --format urdf: path, sha256, source (the input URDF)
+    export: dict[str, str] | None = None  # the other formats: format, path, sha256
 
     @classmethod
     def remake(cls, run: Path | str) -> str:
