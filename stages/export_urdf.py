@@ -87,6 +87,8 @@ def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, fm
     if fmt not in FORMATS:
         raise CalibError(f"unknown export format '{fmt}'; use one of {', '.join(FORMATS)}", None, "--format")
     spec = FORMATS[fmt]
+    if out is not None and out.is_dir():
+        raise CalibError(f"is a folder; give the file to write (e.g. {out / spec.file})", out, "--out")
     ctx = load_context(run)
     robot = load_calibrated(ctx)
     geo = geometry(robot)

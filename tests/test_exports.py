@@ -233,14 +233,13 @@ def test_static_tf_yaml_is_a_tf_message_for_ros(ur10e, tmp_path):
 
 
 # ---------------------------------------------------------------- every format
-FORMATS = ["urdf", "ur", "franka", "xacro", "tf"]
+CASES = [(robot, fmt) for robot in ("ur10e", "panda") for fmt in ("urdf", "xacro", "tf")] + \
+    [("ur10e", "ur"), ("panda", "franka")]  # each robot's vendor format (the other's is refused)
 
 
-@pytest.mark.parametrize("fmt", FORMATS)
-def test_exports_are_deterministic_and_carry_a_header(cell_run, tmp_path, fmt):
-    vendor = {"ur": "ur10e-cell", "franka": "panda-cell"}
-    if fmt in vendor and load_context(cell_run).cell.name != vendor[fmt]:
-        pytest.skip("the other robot's vendor format (refused: test_vendor_formats_refuse_other_robots)")
+@pytest.mark.parametrize("robot, fmt", CASES)
+def test_exports_are_deterministic_and_carry_a_header(request, tmp_path, robot, fmt):
+    cell_run = request.getfixturevalue(robot)
     a, b = tmp_path / "a" / "file", tmp_path / "b" / "file"  # same name: the file may mention it
     export(cell_run, fmt, a)
     export(cell_run, fmt, b)
@@ -264,3 +263,11 @@ def test_compliance_is_left_out_and_predict_named(tmp_path):
     assert 0.01 < mm < 5  # the sag the export leaves out, measurable (4e-6 rad/(N m) on a UR10e)
 
 
+
+
+def test_bad_format_and_out(ur10e, tmp_path):
+    r = cli("export-urdf", ur10e, "--format", "sdf")
+    assert r.exit_code == 1 and "unknown export format 'sdf'" in err_text(r) and "ros2_control" in err_text(r)
+    r = cli("export-urdf", ur10e, "--format", "ur", "--out", tmp_path)
+    assert r.exit_code == 1 and "is a folder" in err_text(r)
+    assert list(tmp_path.iterdir()) == []  # nothing half-written

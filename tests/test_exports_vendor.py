@@ -17,6 +17,9 @@ from export_fixtures import (
     panda_identified,
     pinocchio_tool,
     predictions,
+    rot_x,
+    rot_y,
+    rot_z,
     turn_z,
     urdf_joints,
     urdf_origin,
@@ -38,25 +41,40 @@ def panda(tmp_path_factory):
 UR_KEYS = ["shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3"]
 
 
-def test_ur_yaml_round_trip(ur10e):
-    """ur_description's macro: origin of joint k from kinematics[key], then a turn about +z."""
-    export(ur10e, "ur")
-    kin = yaml.safe_load((ur10e / "ur_kinematics.yaml").read_text())["kinematics"]
-    assert set(kin) == set(UR_KEYS) | {"hash"} and kin["hash"].startswith("calib_export_")
-    ctx, Q, pred = predictions(ur10e)
-    joints = urdf_joints(ctx.urdf.text)
-    tail = chain_names(joints, "wrist_3_link", ctx.cell.tool_link)
-    T_tail = np.eye(4)
-    for n in tail:  # the description's own fixed joints after wrist_3, as the user's URDF has them
-        T_tail = T_tail @ joints[n][3]
+def ur_frames(kin, Q, T_tail, origin):
+    """tool_link poses from the UR file: each joint's origin (composed by `origin`), a turn about +z."""
     frames = []
     for q in Q:
         T = np.eye(4)
         for key, qk in zip(UR_KEYS, q):
             e = kin[key]
-            T = T @ urdf_origin(e["x"], e["y"], e["z"], e["roll"], e["pitch"], e["yaw"]) @ turn_z(qk)
+            T = T @ origin(e["x"], e["y"], e["z"], e["roll"], e["pitch"], e["yaw"]) @ turn_z(qk)
         frames.append(T @ T_tail)
-    assert np.abs(markers_from(ur10e, np.array(frames)) - pred).max() < TOL
+    return np.array(frames)
+
+
+def eigen_xyz_origin(x, y, z, roll, pitch, yaw):
+    """The trap: intrinsic X-Y'-Z'' angles (Eigen's eulerAngles(0, 1, 2)) read as if they were rpy."""
+    T = urdf_origin(x, y, z, 0.0, 0.0, 0.0)
+    T[:3, :3] = rot_x(roll) @ rot_y(pitch) @ rot_z(yaw)
+    return T
+
+
+def test_ur_yaml_round_trip(ur10e):
+    """ur_description's macro: origin of joint k from kinematics[key] with URDF's
+    R = Rz(yaw) Ry(pitch) Rx(roll), then a turn about +z. Read with the other convention, the same
+    numbers miss by millimetres (so this comparison can tell conventions apart)."""
+    export(ur10e, "ur")
+    kin = yaml.safe_load((ur10e / "ur_kinematics.yaml").read_text())["kinematics"]
+    assert set(kin) == set(UR_KEYS) | {"hash"} and kin["hash"].startswith("calib_export_")
+    ctx, Q, pred = predictions(ur10e)
+    joints = urdf_joints(ctx.urdf.text)
+    T_tail = np.eye(4)
+    for n in chain_names(joints, "wrist_3_link", ctx.cell.tool_link):  # the user's own fixed joints after wrist_3
+        T_tail = T_tail @ joints[n][3]
+    assert np.abs(markers_from(ur10e, ur_frames(kin, Q, T_tail, urdf_origin)) - pred).max() < TOL
+    wrong = markers_from(ur10e, ur_frames(kin, Q, T_tail, eigen_xyz_origin))
+    assert np.linalg.norm(wrong - pred, axis=2).max() > 1e-3
 
 
 UR_MACRO = """<?xml version="1.0"?>
@@ -153,13 +171,7 @@ def test_ur_tool_correction_is_printed_and_exact(tmp_path):
     assert np.linalg.norm(C[:3, 3]) > 1e-5  # a real correction
     kin = yaml.safe_load((run / "ur_kinematics.yaml").read_text())["kinematics"]
     ctx, Q, pred = predictions(run)
-    frames = []
-    for q in Q:
-        T = np.eye(4)
-        for key, qk in zip(UR_KEYS, q):
-            e = kin[key]
-            T = T @ urdf_origin(e["x"], e["y"], e["z"], e["roll"], e["pitch"], e["yaw"]) @ turn_z(qk)
-        frames.append(T @ ctx.urdf.joints["flange_joint"].origin @ C)
-    assert np.abs(markers_from(run, np.array(frames)) - pred).max() < TOL
+    frames = ur_frames(kin, Q, ctx.urdf.joints["flange_joint"].origin @ C, urdf_origin)
+    assert np.abs(markers_from(run, frames) - pred).max() < TOL
 
 
