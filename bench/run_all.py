@@ -11,7 +11,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from common import Row  # noqa: E402
 
-MODULES = ["bench_core", "bench_design", "bench_stages"]
+MODULES = ["bench_core", "bench_design", "bench_stages", "bench_mukca"]
 
 
 def print_rows(rows: list[Row]) -> None:

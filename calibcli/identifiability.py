@@ -46,11 +46,15 @@ def resolvable_pivot(noise: float) -> float:
 
 
 def analyse(J: np.ndarray, params: Sequence[Parameter], candidates: list[int],
-            tol: float = DEFAULT_TOL, min_pivot: float = 0.0) -> Identifiability:
+            tol: float = DEFAULT_TOL, min_pivot: float = 0.0,
+            input_scale: np.ndarray | None = None) -> Identifiability:
     """Rank analysis of the stacked Jacobian J (rows x len(params)) restricted to `candidates`.
 
     `min_pivot` is `resolvable_pivot(noise)` for rows in metres with that noise (0: rank only); it
-    applies to geometric parameters (placements, markers, points: m or rad).
+    applies to geometric parameters (placements, markers, points: m or rad) and, given
+    `input_scale` (per parameter: the largest input its joint term multiplies, e.g. the largest
+    gravity torque of a compliance's joint), to joint terms: a compliance counts when a change that
+    moves its joint by RESOLUTION at that torque is resolvable.
     """
     A = J.reshape(-1, J.shape[-1])
     norms = np.linalg.norm(A, axis=0)
@@ -67,8 +71,12 @@ def analyse(J: np.ndarray, params: Sequence[Parameter], candidates: list[int],
                 r = r - (b @ r) * b
         pivot = float(np.linalg.norm(r))
         pivots[i] = pivot
-        # joint terms (compliance, backlash) have their own units: for them only round-off decides
-        if pivot > tol and (pivot * norms[i] >= min_pivot or not params[i].geometric):
+        # joint terms have their own units: scaled by their input, or else only round-off decides
+        if params[i].geometric:
+            leftover = pivot * norms[i]
+        else:
+            leftover = pivot * norms[i] * input_scale[i] if input_scale is not None else np.inf
+        if pivot > tol and leftover >= min_pivot:
             basis.append(r / pivot)
             kept.append(i)
     kept_sorted = sorted(kept)

@@ -86,6 +86,16 @@ def candidate_parameters(ctx: RunContext, campaign: Campaign, opts: IdentifyOpti
     return robot + [model.n_params + k for k in range(len(campaign.unknowns))]
 
 
+def input_scales(ctx: RunContext, data: MeasurementSet, terms: tuple[str, ...], n: int) -> np.ndarray:
+    """Per parameter, the largest input its joint term multiplies over the rows (1 for geometric ones)."""
+    scale = np.ones(n)
+    inputs = joint_inputs(terms, data.Q, data.direction, lambda q: cell_gravity_torques(ctx, q))
+    for i, p in enumerate(ctx.model.parameters):
+        if not p.geometric and p.group in inputs and inputs[p.group] is not None and p.element in ctx.model.joint_names:
+            scale[i] = float(np.abs(inputs[p.group][:, ctx.model.joint_names.index(p.element)]).max())
+    return scale
+
+
 def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> IdentifyResult:
     """Estimate the free parameters from a calibration set; returns the document it writes."""
     t0 = time.time()
@@ -107,7 +117,8 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
     T0 = model.placements[0].origin
     params = list(model.parameters) + campaign.unknowns
     _, J0 = campaign.residuals(model, theta, own, campaign.all_readings())
-    rank = analyse(J0, params, candidates, min_pivot=resolvable_pivot(row_sigma(ctx, campaign)))
+    rank = analyse(J0, params, candidates, min_pivot=resolvable_pivot(row_sigma(ctx, campaign)),
+                   input_scale=input_scales(ctx, data, terms, len(params)))
     free = list(rank.kept)
     unidentifiable = [i for i in candidates if i not in rank.kept]
 

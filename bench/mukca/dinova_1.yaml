@@ -13,3 +13,10 @@ artefacts:
     points: [hole_0, hole_1]
     distances:
       - {between: [hole_0, hole_1], length: 0.050, std: 1.0e-4}   # printed, checked with a caliper
+joints:                         # this URDF limits joint_6 to +-2.09 rad; the recordings reach +-2.74
+  joint_1:
+  joint_2:
+  joint_3:
+  joint_4:
+  joint_5:
+  joint_6: {lower: -2.79, upper: 2.79}
