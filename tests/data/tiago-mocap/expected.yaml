@@ -49,11 +49,11 @@ figures:
   - marker.p4.x
   - marker.p4.y
   - marker.p4.z
-  free_parameters: 55
+  free_parameters: 53
   rejected_readings: 5
-  residual_rms: 0.0009087645943980248
-  verification_nominal_mean: 0.008977929108924958
-  verification_calibrated_mean: 0.0026142612751339552
-  verification_calibrated_rms: 0.0030085632073005297
-  verification_calibrated_max: 0.00988295850337735
-  validation_p1_rmse: 0.002549091161749123
+  residual_rms: 0.000946202137798285
+  verification_nominal_mean: 0.008884355190391546
+  verification_calibrated_mean: 0.0026198562478077364
+  verification_calibrated_rms: 0.003019516493822471
+  verification_calibrated_max: 0.009824077484916245
+  validation_p1_rmse: 0.0025024637225545504
