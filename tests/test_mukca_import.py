@@ -133,3 +133,29 @@ def test_empty_and_missing_folders(run, tmp_path):
     (tmp_path / "empty").mkdir()
     msg = import_fails(run, tmp_path / "empty")
     assert "hole_<k>.csv" in msg
+
+
+def test_identify_and_verify_on_real_sockets(run):
+    """panda_2, fit on front_center: the held-out positions' consistency and distortion improve on the
+    nominal URDF's (the bench compares with MUKCa's own calibration), and the report has a plot each."""
+    from stages.identify import IdentifyOptions, run_identify
+    from stages.verify import run_verify
+
+    _fresh(run)
+    data = MUKCA / "data" / "panda_2"
+    assert cli("measure", run, "--driver", "mukca", "--file", data, "--positions", "front_center").exit_code == 0
+    assert cli("measure", run, "--driver", "mukca", "--file", data, "--positions", "back_left,mid_right",
+               "--set", "verification").exit_code == 0
+    res = run_identify(run, IdentifyOptions())
+    assert not any(p["group"] == "base" and p["status"] == "estimated" for p in res.doc["parameters"])
+    assert len(res.doc["unknowns"]) == 6  # two points, 3 coordinates each
+    doc = run_verify(run).doc["fixed_points"]
+    groups = {g["group"]: g for g in doc["groups"]}
+    assert groups["front_center"]["fitted"] and not groups["back_left"]["fitted"]
+    for name in ("back_left", "mid_right"):
+        g = groups[name]
+        assert g["calibrated"]["consistency"] < 0.2 * g["nominal"]["consistency"]
+        assert (run / g["plot"]).is_file()
+    assert doc["mean"]["calibrated"]["consistency"] < 0.5e-3
+    r = cli("verify", run)
+    assert r.exit_code == 0 and "back_left" in r.output

@@ -19,6 +19,7 @@ BUILTIN = {
     "rosbag": "calibcli.drivers.rosbag:RosbagDriver",
     "exec": "calibcli.drivers.bridge:ExecDriver",
     "mukca": "calibcli.drivers.mukca:MukcaDriver",
+    "sim-fixed": "calibcli.drivers.sim_fixed:SimFixedDriver",
     "ros": "calibcli.drivers.ros:RosDriver",
 }
 

@@ -26,7 +26,7 @@ from .csvfile import check_joint_values
 SOCKET_FILE = re.compile(r"^(hole_\d+)\.csv$")
 
 
-def _names(value: Any) -> list[str]:
+def name_list(value: Any) -> list[str]:
     if value is None:
         return []
     items = value.split(",") if isinstance(value, str) else list(value)
@@ -83,8 +83,8 @@ class MukcaDriver(Driver):
         if not options.get("file"):
             raise CalibError("--driver mukca needs --file FOLDER (a MUKCa tool-position folder, or a folder of them)")
         self.root = Path(options["file"])
-        self.only = _names(options.get("positions"))
-        self.skip = _names(options.get("skip_positions"))
+        self.only = name_list(options.get("positions"))
+        self.skip = name_list(options.get("skip_positions"))
 
     def meta(self) -> dict[str, Any]:
         return {"source": self.root.name, "mukca": {"positions": self.only or "all", "skipped": self.skip}}

@@ -21,6 +21,7 @@ from ..parameters import RANK_POINTS, Parameter
 from .base import MeasurementKind, ResidualBlock
 
 RESCALE_CHANGE = 0.05  # a re-estimated play this much off the one in use triggers another round
+MIN_PLAY = 1e-7  # [m] floor of the re-estimated play (noise-free data)
 
 
 @dataclass
@@ -119,8 +120,8 @@ class FixedPointPostures(MeasurementKind):
         post = active[: len(self.Q)]
         if post.sum() < 2:
             return False
-        play = float(np.sqrt(np.mean(errors[: len(self.Q)][post] ** 2) / 3.0))
-        if play <= 0 or abs(play - self.play) <= RESCALE_CHANGE * self.play:
+        play = max(float(np.sqrt(np.mean(errors[: len(self.Q)][post] ** 2) / 3.0)), MIN_PLAY)
+        if abs(play - self.play) <= RESCALE_CHANGE * self.play:
             return False
         self.play = play
         return True
