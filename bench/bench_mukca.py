@@ -18,13 +18,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import DATASETS, ROOT, Row, calib  # noqa: E402
 
 MUKCA = DATASETS / "mukca"
-# robot -> (fitted tool position, identify options); the options were chosen on these robots'
-# positions as the dataset's rules allow (see the README's MUKCa section)
+# robot -> (fitted tool position, identify options): one error model for all four, chosen on these
+# robots' positions as the dataset's rules allow (see the README's MUKCa section); on the Kinova
+# identify's transfer check then holds the robot at nominal by itself
 ROBOTS = {
     "panda_2": ("front_center", {"model": "geometric+compliance+backlash"}),
     "panda_3": ("frontcenter", {"model": "geometric+compliance+backlash"}),
     "kuka_14": ("front", {"model": "geometric+compliance+backlash"}),
-    "dinova_1": ("front", {"model": "geometric"}),
+    "dinova_1": ("front", {"model": "geometric+compliance+backlash"}),
 }
 ANCHOR = {"panda_2": MUKCA / "anchors" / "panda_2" / "panda_calibrated.urdf",
           "panda_3": MUKCA / "anchors" / "panda_3" / "panda_calibrated.urdf"}
@@ -62,9 +63,12 @@ def robot_rows(robot: str, tmp: Path) -> list[Row]:
     data = MUKCA / "data" / robot
     run_measure(run, "mukca", "calibration", {"file": data, "positions": fitted})
     run_measure(run, "mukca", "verification", {"file": data, "skip_positions": fitted})
-    t0 = time.perf_counter()
-    res = run_identify(run, IdentifyOptions(**options))
-    seconds = time.perf_counter() - t0
+    times = []
+    for _ in range(3):  # the median of three: the first run also pays for loading Pinocchio's model
+        t0 = time.perf_counter()
+        res = run_identify(run, IdentifyOptions(**options))
+        times.append(time.perf_counter() - t0)
+    seconds = float(np.median(times))
     doc = run_verify(run, plot=False).doc["fixed_points"]
     held = [g for g in doc["groups"] if not g["fitted"]]
     nom_c = np.array([g["nominal"]["consistency"] for g in held])

@@ -18,6 +18,7 @@ from calibcli.kinds import Campaign
 from calibcli.kinds.rows import measured_campaign, row_sigma
 from calibcli.measurements import MeasurementSet, load_measurements
 from calibcli.model_choice import WITHIN, Candidate, Choice, Geometry, choose_model
+from calibcli.point_transfer import transfer
 from calibcli.run import IDENTIFIED, MODEL, RunContext, load_context, measurement_path
 from calibcli.se3 import exp6, matrix_to_rpy
 from calibcli.solvers import make_solver
@@ -45,6 +46,7 @@ class IdentifyOptions:
     prune: float = DEFAULT_TOL  # rank threshold: parameters weaker than this are held at nominal
     folds: int = 5  # cross-validation folds of the automatic model choice
     cv_seed: int = 0
+    transfer_check: bool = True  # fixed points: hold the robot nominal when a fit does not carry over between points
 
 
 @dataclass
@@ -188,7 +190,16 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
         opts = replace(opts, model=c.model, fix=c.fix, free=c.free, prune=c.prune)
     solver = _solver(opts)
     problem = setup(ctx, data, opts, inputs)
+    check = transfer(problem, lambda: _solver(opts)) if opts.transfer_check else None
+    if check is not None and not check.carries_over:  # the fit would be of play, not geometry: hold it
+        held = tuple(PLACEMENTS.groups) + ("markers",)  # joint terms off: only the points stay free
+        opts = replace(opts, model="geometric", fix=tuple(dict.fromkeys(opts.fix + held)), free=())
+        problem = setup(ctx, data, opts, inputs)
     result = solve(ctx, data, opts, problem, solver)
+    if check is not None:
+        result.doc["transfer_check"] = check.doc() | {
+            "action": "free parameters estimated" if check.carries_over else
+            "robot geometry and tool point held at nominal: a fit on one fixed point makes the others worse"}
     if choice is not None:
         result.doc["model_choice"] = {
             "method": f"{choice.folds}-fold cross-validation over the calibration poses (seed {choice.seed}); "

@@ -12,7 +12,7 @@ artefacts:
   sockets:                      # every tool position P gives points P/hole_0 and P/hole_1
     points: [hole_0, hole_1]
     distances:
-      - {between: [hole_0, hole_1], length: 0.050, std: 1.0e-4}   # printed, checked with a caliper
+      - {between: [hole_0, hole_1], length: 0.050, std: 5.0e-5}   # printed, checked with a caliper to better than 0.1 mm
 joints:                         # this URDF limits joint_6 to +-2.09 rad; the recordings reach +-2.74
   joint_1:
   joint_2:

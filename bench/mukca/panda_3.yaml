@@ -12,4 +12,4 @@ artefacts:
   sockets:                      # every tool position P gives points P/hole_0 and P/hole_1
     points: [hole_0, hole_1]
     distances:
-      - {between: [hole_0, hole_1], length: 0.050, std: 1.0e-4}   # printed, checked with a caliper
+      - {between: [hole_0, hole_1], length: 0.050, std: 5.0e-5}   # printed, checked with a caliper to better than 0.1 mm
