@@ -81,6 +81,16 @@ def left_out_messages(robot: CalibratedRobot, geo: Geometry, run: Path, fmt: str
     return out
 
 
+def _require_tracker(run: Path) -> None:
+    """Refuse a TF of the tracker when the campaign never saw it (fixed points, distances only)."""
+    from calibcli.artifacts import read_yaml
+
+    doc = read_yaml(run / IDENTIFIED, "calib/identified", rerun=f"calib identify {run}")
+    if not any(p.get("group") == "base" and p.get("status") == "estimated" for p in doc.get("parameters", [])):
+        raise CalibError("its campaign does not observe the tracker -> base placement (no tracker, or fixed "
+                         "points and distances only), so there is no tracker transform to export", run / IDENTIFIED)
+
+
 def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, fmt: str = "urdf",
                tracker_frame: str = "tracker") -> ExportResult:
     """Write RUN/<the format's file> (or `out`) and RUN/corrections.yaml."""
@@ -91,6 +101,8 @@ def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, fm
         raise CalibError(f"is a folder; give the file to write (e.g. {out / spec.file})", out, "--out")
     ctx = load_context(run)
     robot = load_calibrated(ctx)
+    if fmt == "tf":
+        _require_tracker(run)
     geo = geometry(robot)
     path = out or run / spec.file
     inputs = {"model": run / MODEL, "identified": run / IDENTIFIED}
