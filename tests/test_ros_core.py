@@ -253,7 +253,9 @@ def test_driver_ros_setting_errors_are_one_line(tmp_path) -> None:
     (tmp_path / "robot.urdf").write_text(SMALL_ARM_URDF, encoding="utf-8")
     cases = [({}, "needs a measure.ros section"),
              ({"ros": {"command": "/c", "markers": {"m7": "/t"}}}, "field measure.ros.markers: names marker 'm7'"),
-             ({"ros": {"command": "/c", "markers": {"m1": "/t"}, "settle": 0}}, "field measure.ros.settle")]
+             ({"ros": {"command": "/c", "markers": {"m1": "/t"}, "settle": 0}}, "field measure.ros.settle"),
+             ({"ros": {"middleware": "ros2", "command": "/c", "markers": {"m1": "/t"}}},  # no ROS 2 on this machine
+              "during hello; its last words: ros2_bridge: No module named 'rclpy': source your ROS 2 setup.bash")]
     for k, (measure, want) in enumerate(cases):
         cell = write_cell(tmp_path / f"c{k}", dict(SMALL_ARM_CELL, robot=dict(SMALL_ARM_CELL["robot"],
                                                                               urdf="../robot.urdf"), measure=measure))

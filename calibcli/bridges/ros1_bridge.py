@@ -259,6 +259,10 @@ def main() -> int:
     except SystemExit as exc:
         sys.stderr.write(f"{exc}\n")
         return 2
+    except ImportError as exc:
+        sys.stderr.write(f"{NAME}: {exc} under {sys.executable}: run `make system-deps` (Debian's python3-rospy), "
+                         "source your ROS 1 setup.bash, or set measure.ros.python\n")
+        return 2
     try:
         return serve(BridgeCore(link), NAME, sys.stdin, proto)
     finally:

@@ -185,7 +185,12 @@ def main() -> int:
     proto = os.fdopen(os.dup(1), "w", buffering=1, encoding="utf-8")
     os.dup2(2, 1)
     sys.stdout = sys.stderr
-    link = Ros2Link()
+    try:
+        link = Ros2Link()
+    except ImportError as exc:
+        sys.stderr.write(f"{NAME}: {exc}: source your ROS 2 setup.bash (and install its message packages) "
+                         "before calib measure, or set measure.ros.python\n")
+        return 2
     try:
         return serve(BridgeCore(link), NAME, sys.stdin, proto)
     finally:
