@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices: BLAS threads only cost time
 
 from common import Row  # noqa: E402
 
-MODULES = ["bench_core", "bench_design", "bench_stages"]
+MODULES = ["bench_core", "bench_choice", "bench_design", "bench_stages"]
 
 
 def print_rows(rows: list[Row]) -> None:

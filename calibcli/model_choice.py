@@ -4,10 +4,13 @@ The calibration poses are dealt into K folds by a seeded permutation (the same o
 machine). Each candidate is fitted on K-1 folds, warm-started from the richest candidate's
 fit and without outlier rounds (the readings that fit rejected stay out of every fold), and
 predicts the held-out fold. A candidate's CV error is the RMS over every held-out reading. The
-winner is the candidate with the fewest free parameters whose mean per-pose excess of squared
-held-out error over the best is within two standard errors of that excess (paired over poses,
-about a one-sided 5 % test): a richer model must earn its parameters by more than the noise
-of the comparison, several candidates being compared at once.
+winner is the candidate with the fewest free parameters whose mean per-pose excess of held-out
+RMS error over the best is within two standard errors of that excess (paired over poses, about
+a one-sided 5 % test): a richer model must earn its parameters by more than the noise of the
+comparison, several candidates being compared at once. Per-pose RMS errors, not squared ones,
+are compared: on real data a few badly predicted poses would otherwise dominate the spread.
+A tie also needs the candidate's CV error within 5 % of the best (MARGIN): with few poses the
+test alone would let a simpler model lose a third of the accuracy "within noise".
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from .estimation import Fit, Problem, fit
 from .solvers import Solver
 
 WITHIN = 2.0  # standard errors of the paired excess within which a candidate ties with the best
+MARGIN = 0.05  # ... and at most this fraction above the best's CV error
 
 
 @dataclass(frozen=True)
@@ -40,11 +44,11 @@ class Score:
     n_free: int
     condition: float
     cv_rms: float = float("nan")  # [m] RMS over the held-out readings
-    excess: float = 0.0  # mean per-pose excess of squared held-out error over the best [m^2]
+    excess: float = 0.0  # mean per-pose excess of held-out RMS error over the best [m]
     excess_se: float = 0.0  # its standard error
     within: bool = False  # within WITHIN standard errors of the best
     chosen: bool = False
-    per_pose: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    per_pose: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)  # held-out RMS per pose [m]
 
     def row(self) -> dict:
         c = self.candidate
@@ -85,12 +89,12 @@ def warm_start(problem: Problem, values: dict[str, float]) -> tuple[np.ndarray, 
 
 
 def held_out(problem: Problem, folds: np.ndarray, keep: list[np.ndarray], solver: Callable[[], Solver],
-             values: dict[str, float]) -> np.ndarray:
-    """Per pose, the sum of squared held-out errors [m^2] (each pose is held out once)."""
+             values: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Per pose, the sum of squared held-out errors [m^2] and their count (each pose is held out once)."""
     camp = problem.campaign
     theta0, own0 = warm_start(problem, values)
     poses, _ = global_poses(camp)
-    out = np.zeros(len(folds))
+    out, count = np.zeros(len(folds)), np.zeros(len(folds))
     for k in range(int(folds.max()) + 1):
         train, test = [], []
         for pose, kp in zip(poses, keep):
@@ -101,16 +105,17 @@ def held_out(problem: Problem, folds: np.ndarray, keep: list[np.ndarray], solver
                 active=train, covariance=False)
         for pose, err, t in zip(poses, camp.errors(problem.model, f.theta, f.own), test):
             out += np.bincount(pose[t], weights=err[t] ** 2, minlength=len(folds))
-    return out
+            count += np.bincount(pose[t], minlength=len(folds))
+    return out, count
 
 
 def score(problem: Problem, candidate: Candidate, folds: np.ndarray, keep: list[np.ndarray],
           solver: Callable[[], Solver], values: dict[str, float]) -> Score:
     s = Score(candidate, len(problem.free), problem.rank.condition_number)
-    s.per_pose = held_out(problem, folds, keep, solver, values)
-    poses, _ = global_poses(problem.campaign)
-    n = sum(int((k & (p >= 0)).sum()) for k, p in zip(keep, poses))
-    s.cv_rms = float(np.sqrt(s.per_pose.sum() / max(n, 1)))
+    sums, count = held_out(problem, folds, keep, solver, values)
+    seen = count > 0
+    s.per_pose = np.sqrt(sums[seen] / count[seen])
+    s.cv_rms = float(np.sqrt(sums.sum() / max(count.sum(), 1)))
     return s
 
 
@@ -121,17 +126,18 @@ def decide(scores: Sequence[Score]) -> tuple[int, str]:
         d = s.per_pose - scores[best].per_pose
         s.excess = float(d.mean())
         s.excess_se = float(d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else 0.0
-        s.within = s.excess <= WITHIN * s.excess_se
+        s.within = s.excess <= WITHIN * s.excess_se and s.cv_rms <= (1 + MARGIN) * scores[best].cv_rms
     within = [i for i, s in enumerate(scores) if s.within]
     chosen = min(within, key=lambda i: (scores[i].n_free, scores[i].cv_rms))
     scores[chosen].chosen = True
     b, c = scores[best], scores[chosen]
     if chosen == best:
         why = (f"{c.candidate.name} has the lowest cross-validated error ({1e3 * c.cv_rms:.4f} mm) and no "
-               f"candidate with fewer parameters comes within {WITHIN:g} standard errors of it")
+               f"candidate with fewer parameters comes within {WITHIN:g} standard errors and {100 * MARGIN:g} % of it")
     else:
         why = (f"{c.candidate.name} ({c.n_free} free parameters, {1e3 * c.cv_rms:.4f} mm) is the simplest of the "
-               f"{len(within)} candidates within {WITHIN:g} standard errors of the best, {b.candidate.name} "
+               f"{len(within)} candidates within {WITHIN:g} standard errors and {100 * MARGIN:g} % of the best, "
+               f"{b.candidate.name} "
                f"({b.n_free} free parameters, {1e3 * b.cv_rms:.4f} mm)")
     return chosen, why
 

@@ -32,6 +32,7 @@ REPORT_INDEX = "index.html"  # in REPORT/
 TRUTH = "sim_truth.yaml"  # written by the simulated driver; identify never reads it
 SETS = ("calibration", "verification")
 SELECTIONS = {"calibration": SELECTION, "verification": "selection-verification.csv"}
+SELECTION_ADD = "selection-add.csv"  # calib select --add: the next poses that most shrink the uncertainty
 # figures in REPORT/ (PNG files next to the page)
 SAMPLES_FIGURE = "samples.png"  # calib sample
 VERIFICATION_FIGURE = "verification.png"  # calib verify and the report
@@ -85,6 +86,7 @@ ARTIFACTS: tuple[tuple[str, str, str], ...] = (
     (MODEL, "calib/model", "model"),
     (SAMPLES, "calib/samples", "sample"),
     *((SELECTIONS[s], "calib/selection", "select") for s in SETS),
+    (SELECTION_ADD, "calib/selection", "select"),
     *((f"{MEASUREMENTS}/{s}.csv", "calib/measurements", "measure") for s in SETS),
     (IDENTIFIED, "calib/identified", "identify"),
     (VERIFICATION, "calib/verification", "verify"),

@@ -17,7 +17,7 @@ from calibcli.identifiability import DEFAULT_TOL, analyse, resolvable_pivot
 from calibcli.kinds import Campaign
 from calibcli.kinds.rows import measured_campaign, row_sigma
 from calibcli.measurements import MeasurementSet, load_measurements
-from calibcli.model_choice import WITHIN, Candidate, Choice, Geometry, choose_model
+from calibcli.model_choice import MARGIN, WITHIN, Candidate, Choice, Geometry, choose_model
 from calibcli.run import IDENTIFIED, MODEL, RunContext, load_context, measurement_path
 from calibcli.se3 import exp6, matrix_to_rpy
 from calibcli.solvers import make_solver
@@ -180,7 +180,7 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
     if choice is not None:
         result.doc["model_choice"] = {
             "method": f"{choice.folds}-fold cross-validation over the calibration poses (seed {choice.seed}); "
-                      f"the simplest candidate within {WITHIN:g} standard errors of the best wins",
+                      f"the simplest candidate within {WITHIN:g} standard errors and {100 * MARGIN:g} % of the best wins",
             "folds": choice.folds, "seed": choice.seed, "chosen": choice.chosen.name, "why": choice.why,
             "candidates": [s.row() for s in choice.scores]}
     result.doc["timing"] = {"seconds": round(time.time() - t0, 4)}

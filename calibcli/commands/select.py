@@ -30,12 +30,27 @@ def command(
     approach_step: float = typer.Option(0.05, help="Approach distance per joint [rad or m]."),
     approach_direction: str = typer.Option("+", help="Side every joint arrives from: + or -."),
     travel_metric: str = typer.Option("l1", "--travel-metric", help="l1 (total joint motion) or max (largest joint move)."),
+    add: Optional[int] = typer.Option(None, "--add", help="After identify: the N next poses that most shrink the "
+                                      "predicted uncertainty over --region, into selection-add.csv."),
+    region: Optional[str] = typer.Option(None, "--region", help="With --add: the box xmin,xmax,ymin,ymax,zmin,zmax "
+                                         "[m, base_link] where the tool must be accurate (default: the workspace)."),
 ) -> None:
     """Choose the poses to measure, order them to cut travel, write selection.csv."""
     from stages.model import ensure_model
     from stages.select import run_select
 
     run = ensure_model(run, cell)
+    if add is not None:
+        from stages.select_add import run_add
+
+        r = run_add(run, add, region, candidates, seed)
+        print_table(f"{r.path}", ["next poses", "value"],
+                    [["poses", r.count], ["region points", r.region_points],
+                     ["mean 95 % bound before (mm)", f"{1e3 * r.before:.4f}"],
+                     ["mean 95 % bound after (mm)", f"{1e3 * r.after:.4f}"],
+                     ["worst before / after (mm)", f"{1e3 * r.worst_before:.4f} / {1e3 * r.worst_after:.4f}"],
+                     ["seconds", f"{r.seconds:.2f}"]])
+        return
 
     res = run_select(run, count=count, method_name=method, criterion_name=criterion, iterations=iterations,
                      seed=seed, set_name=set_name, poses_file=poses, candidates=candidates, approach=approach,
