@@ -61,6 +61,7 @@ def every_artifact(tmp_path_factory: pytest.TempPathFactory) -> Path:
         ["identify", run, "--model", "geometric+compliance"],
         ["verify", run],
         ["export-urdf", run],
+        ["select", run, "--add", 2, "--candidates", 200],
     ]
     for args in steps:
         r = cli(*args)

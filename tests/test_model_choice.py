@@ -86,3 +86,28 @@ def test_clean_robot_keeps_the_geometric_model(tmp_path):
     assert doc["model"] == "geometric"
     assert doc["model_choice"]["folds"] == 4
     assert doc["model_choice"]["chosen"] == "full"
+
+
+def test_fixed_point_campaign_is_cross_validated_too(tmp_path):
+    """MUKCa's ball-in-socket postures (no tracker): folds over postures, the same table, and
+    predicted bounds of the tool point (the fixed points' own unknowns marginalised out)."""
+    from core_fixtures import DATASETS, REPO, make_model
+
+    folder = DATASETS / "mukca" / "data" / "panda_2" / "front_center"
+    if not (folder / "hole_0.csv").is_file():
+        pytest.skip(f"MUKCa data not found under {folder}; the shared datasets folder is absent")
+    run = make_model(tmp_path / "run", REPO / "bench" / "mukca" / "panda_2.yaml")
+    r = cli("measure", run, "--driver", "mukca", "--file", folder)
+    assert r.exit_code == 0, err_text(r)
+    identify(run, model="auto", folds=4)
+    doc = identified_doc(run)
+    cands = {c["name"]: c for c in doc["model_choice"]["candidates"]}
+    assert cands["nominal"]["cv_rms"] > 5 * min(c["cv_rms"] for c in cands.values())
+    assert any(n.startswith("point.") for n in doc["covariance"]["parameters"])
+    from calibcli.calibrated import load_calibrated
+    from calibcli.identifiability import random_configurations
+    from calibcli.run import load_context
+
+    ctx = load_context(run)
+    U, U_tool = load_calibrated(ctx).bounds(random_configurations(ctx.model, 20, 1))
+    assert np.all(U > 0) and np.all(U < 5e-3) and U_tool.shape == (20,)
