@@ -29,6 +29,7 @@ class Identified(Artifact):
     timing: dict[str, float]
     theta: list[float]
     unknowns: dict[str, float] | None = None  # the measurement kinds' own unknowns (fixed points ...)
+    transfer_check: dict[str, Any] | None = None  # fixed points: does a fit carry over between points
     model_choice: dict[str, Any] | None = None  # --model auto: candidates, folds, chosen, why
 
     def summary_rows(self) -> list[tuple[str, str]]:
