@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,7 @@ RANGES = ["fr3_joint1=-1:1", "fr3_joint2=-0.8:0.8", "fr3_joint3=-1:1", "fr3_join
           "fr3_joint5=-1.2:1.2", "fr3_joint6=1.2:2.8", "fr3_joint7=-1.5:1.5"]
 REFLEX = "fr3_joint1>1.3"  # a virtual obstacle of the simulated cell
 OCCLUDED = "fr3_joint7>2.0"  # where its mocap sees no marker (the tool turned away)
+CELL_ARGS = ("--reflex", REFLEX, "--occlude", OCCLUDED)
 
 
 def _need(module: str) -> None:
@@ -100,15 +102,16 @@ def campaign(tmp_path_factory):
     poses = pd.DataFrame(np.vstack([rows.to_numpy(), faults]), columns=cols)
     poses.to_csv(run.parent / "verify.csv", index=False)
     calib("select", str(run), "--set", "verification", "--poses", str(run.parent / "verify.csv"))
-    cell = SimCell(run, "--reflex", REFLEX, "--occlude", OCCLUDED)
+    cells = [SimCell(run, *CELL_ARGS)]  # the last one is the running cell (a test may restart it)
     try:
-        yield run, cell
+        yield run, cells
     finally:
-        cell.stop()
+        cells[-1].stop()
 
 
 def test_unchecked_plan_is_refused(campaign):
-    run, cell = campaign
+    run, cells = campaign
+    cell = cells[-1]
     p = calib("measure", str(run), "--driver", "exec", "--command", cell.bridge(), check=False)
     assert p.returncode == 1
     lines = [x for x in p.stderr.strip().splitlines() if x.strip()]
@@ -118,8 +121,25 @@ def test_unchecked_plan_is_refused(campaign):
 
 def test_campaign_against_franky_sim(campaign):
     """sample/select/measure/identify/verify on franky-sim: the calibrated model beats the nominal one."""
-    run, cell = campaign
-    cmd = cell.bridge("--allow-unchecked-moves")
+    run, cells = campaign
+    argv = [str(Path(sys.executable).with_name("calib")), "measure", str(run), "--driver", "exec",
+            "--settle-timeout", "6", "--command"]
+    # the arm dies mid-campaign: calib stops with one line, the rows measured stay, a rerun resumes
+    rows = run / "measurements" / "calibration.csv"
+    p = subprocess.Popen(argv + [cells[-1].bridge("--allow-unchecked-moves")], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=dict(os.environ, CALIB_PROGRESS="0"))
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and p.poll() is None and _data_rows(rows) < 4:
+        time.sleep(0.2)
+    os.killpg(cells[-1].proc.pid, signal.SIGKILL)
+    cells[-1].proc.wait(timeout=10)
+    _, err = p.communicate(timeout=120)
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert p.returncode == 1 and len(lines) == 1 and "lost the connection to the arm" in lines[0], err
+    before = _lines(rows)
+    assert len(before) >= 5, before  # the column header and the rows measured before the kill
+    cells.append(SimCell(run, *CELL_ARGS))  # the same true robot (RUN/sim_truth.yaml), restarted
+    cmd = cells[-1].bridge("--allow-unchecked-moves")
     calib("measure", str(run), "--driver", "exec", "--command", cmd, "--settle-timeout", "6", timeout=400)
     calib("measure", str(run), "--driver", "exec", "--set", "verification", "--command", cmd,
           "--settle-timeout", "6", timeout=300)
@@ -127,6 +147,9 @@ def test_campaign_against_franky_sim(campaign):
     plan = pd.read_csv(run / "selection.csv", comment="#").set_index("pose")
     final = cal.groupby("pose").last()
     assert set(final.index) == set(plan.index)  # every pose once in the final rows, none lost
+    assert _lines(rows)[:len(before)] == before  # kept as they were
+    done = cal.iloc[:len(before) - 1].query("status == 'ok'")["pose"]
+    assert not cal.iloc[len(before) - 1:]["pose"].isin(done).any()  # and not measured again
     ok = final[final["status"] == "ok"]
     assert len(ok) >= 10, final["status"].value_counts()
     qcols = [c for c in cal.columns if c.startswith("q_")]
@@ -150,9 +173,19 @@ def test_campaign_against_franky_sim(campaign):
     assert doc["calibrated"]["mean"] < 0.2e-3, doc["calibrated"]  # mocap noise 0.1 mm per axis
 
 
+def _lines(path: Path) -> list[str]:
+    """The column header and data rows of a measurement file so far."""
+    return [x for x in path.read_text().splitlines() if x.strip() and not x.startswith("#")] if path.exists() else []
+
+
+def _data_rows(path: Path) -> int:
+    return max(0, len(_lines(path)) - 1)
+
+
 def test_joint_limit_reflex_answers_unreachable(campaign):
     """A target past an FR3 limit: the arm's reflex becomes unreachable with its message; the next move works."""
-    run, cell = campaign
+    run, cells = campaign
+    cell = cells[-1]
     argv = cell.bridge("--allow-unchecked-moves").replace("{python}", sys.executable).replace("{run}", str(run))
     p = subprocess.Popen(argv.split(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, start_new_session=True)

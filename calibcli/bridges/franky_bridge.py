@@ -9,7 +9,7 @@ wait_settled waits until every joint is still; read_joints averages the robot st
 the row records (the arm never stops exactly at the target); read_markers reads the configured
 tracker. franky's motion errors (reflexes, joint limits) answer `unreachable` with the robot's
 message; the bridge then recovers the arm and returns it along its path to the last pose reached.
-A lost connection to the arm ends the bridge (calib stops; rerun to resume).
+A lost connection to the arm ends the bridge with one line on stderr (calib stops; rerun to resume).
 """
 
 from __future__ import annotations
@@ -259,14 +259,7 @@ class FrankyBridge:
         return np.array([float(q.get(j, 0.0)) if j in self.joints else 0.0 for j in self.arm_joints])
 
     def handle(self, req: dict[str, Any]) -> dict[str, Any]:
-        """The answer to one request; logs each step's duration on stderr (the bridge log)."""
-        start = time.monotonic()
-        answer = self._answer(req)
-        sys.stderr.write(f"franky_bridge: {req.get('op')} {req.get('pose', '')} {time.monotonic() - start:.3f} s"
-                         f"{'' if answer.get('ok') else ': ' + str(answer.get('message'))}\n")
-        return answer
-
-    def _answer(self, req: dict[str, Any]) -> dict[str, Any]:
+        """The answer to one request."""
         op = req.get("op")
         try:
             if op == "hello":
