@@ -94,6 +94,8 @@ class Arm:
         pub = rospy.Publisher(self.args.joint_states, JointState, queue_size=50)
         truth = rospy.Publisher(self.args.truth, JointState, queue_size=50)
         rospy.Subscriber(self.args.command, JointTrajectory, self.on_trajectory, queue_size=10)
+        if self.args.action:
+            self._serve_action()
         rng = self.np.random.default_rng(self.args.seed + 1000)
         rate = rospy.Rate(self.args.rate)
         while not rospy.is_shutdown():
@@ -109,6 +111,44 @@ class Arm:
             pub.publish(msg)
             truth.publish(JointState(name=self.names, position=[float(v) for v in q]))
             rate.sleep()
+
+
+    def _serve_action(self) -> None:
+        """A control_msgs/FollowJointTrajectory action server: succeeds on arrival, aborts a goal it cannot reach."""
+        import actionlib
+        from control_msgs.msg import FollowJointTrajectoryAction, FollowJointTrajectoryResult
+
+        def execute(goal: Any) -> None:
+            traj = goal.trajectory
+            result = FollowJointTrajectoryResult()
+            unknown = [n for n in traj.joint_names if n not in self.names]
+            if unknown or not traj.points:
+                result.error_code = FollowJointTrajectoryResult.INVALID_JOINTS if unknown else \
+                    FollowJointTrajectoryResult.INVALID_GOAL
+                result.error_string = f"unknown joints {unknown}" if unknown else "no trajectory point"
+                server.set_aborted(result, result.error_string)
+                return
+            self.on_trajectory(traj)
+            index = {n: self.names.index(n) for n in traj.joint_names}
+            goal_q = {n: float(v) for n, v in zip(traj.joint_names, traj.points[-1].positions)}
+            deadline = time.monotonic() + traj.points[-1].time_from_start.to_sec() + 1.0  # goal time tolerance
+            while time.monotonic() < deadline:
+                with self.lock:
+                    off = {n: abs(float(self.q[index[n]]) - v) for n, v in goal_q.items()}
+                if max(off.values()) < 1e-4:
+                    server.set_succeeded(result)
+                    return
+                if server.is_preempt_requested():
+                    server.set_preempted(result)
+                    return
+                time.sleep(0.01)
+            worst = max(off, key=off.get)
+            result.error_code = FollowJointTrajectoryResult.GOAL_TOLERANCE_VIOLATED
+            result.error_string = f"joint {worst} stopped {off[worst]:.3g} from its goal"
+            server.set_aborted(result, result.error_string)
+
+        server = actionlib.SimpleActionServer(self.args.action, FollowJointTrajectoryAction, execute, auto_start=False)
+        server.start()
 
 
 class Mocap:
@@ -231,6 +271,8 @@ def main(argv: list[str] | None = None) -> int:
     arm.add_argument("run")
     arm.add_argument("--command", default="/arm_controller/command", help="JointTrajectory topic")
     arm.add_argument("--joint-states", default="/joint_states")
+    arm.add_argument("--action", default="", help="also serve a control_msgs/FollowJointTrajectory action here "
+                                                  "(needs control_msgs)")
     arm.add_argument("--rate", type=float, default=100.0, help="[Hz] joint-state rate")
     arm.add_argument("--joint-noise", type=float, default=0.0, help="[rad or m] encoder noise of the joint states")
     arm.add_argument("--stop", default="", help="hard stops JOINT=MAX,...: the joint goes no higher (never arrives)")
