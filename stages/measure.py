@@ -10,15 +10,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from calibcli.artifacts import sha256_file
-from calibcli.artifacts.selection import Selection
+from calibcli.driver_options import DriverOptions, driver_options
 from calibcli.drivers import PlannedPose, load_driver
 from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementLog, measurement_header
+from calibcli.plan import load_plan, selection_plan
 from calibcli.progress import task
-from calibcli.run import MODEL, RunContext, load_context, measurement_path, selection_path
+from calibcli.run import MODEL, RunContext, load_context, measurement_path
 
 log = logging.getLogger(__name__)
 
@@ -33,32 +31,6 @@ class MeasureResult:
     skipped: int
     seconds: float
     driver: str
-
-
-def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> tuple[list[PlannedPose], dict]:
-    """The poses to visit: the run's selection for this set, else a seeded random draw of `poses`."""
-    sel = selection_path(ctx.run, set_name)
-    joints = list(ctx.model.joint_names)
-    if sel.exists() and poses is None:
-        frame = Selection.read(sel, rerun=Selection.remake(ctx.run, set_name)).table
-        cols = [f"q_{j}" for j in joints]
-        missing = [c for c in cols if c not in frame.columns]
-        if missing:
-            raise CalibError(f"column {missing[0]} is missing; rerun `calib select {ctx.run}`", sel)
-        kinds = frame["kind"] if "kind" in frame.columns else ["measure"] * len(frame)
-        plan = [PlannedPose(str(p), row.astype(float), str(k))
-                for p, row, k in zip(frame["pose"], frame[cols].to_numpy(float), kinds)]
-        return plan, {"source": sel.name, "sha256": sha256_file(sel)}
-    if poses is None:
-        raise CalibError(f"no {sel.name} in the run: run `calib select {ctx.run}` first, or give --poses N "
-                         "for a random draw inside the joint ranges", ctx.run)
-    if poses < 1:
-        raise CalibError(f"--poses must be positive, got {poses}")
-    rng = np.random.default_rng([seed, 1 if set_name == "verification" else 0])
-    Q = rng.uniform(ctx.model.lower, ctx.model.upper, size=(poses, ctx.model.n_joints))
-    prefix = "c" if set_name == "calibration" else "v"
-    plan = [PlannedPose(f"{prefix}{i + 1:03d}", q) for i, q in enumerate(Q)]
-    return plan, {"source": "random", "count": poses, "seed": seed}
 
 
 def _remaining(plan: list[PlannedPose], done: dict[str, str]) -> list[PlannedPose]:
@@ -81,16 +53,19 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
     ctx = load_context(run)
     out = measurement_path(run, set_name)
     cls = load_driver(driver)
-    options = dict(options or {})
-    options.setdefault("seed", seed)
+    given = dict(options or {})
+    given.setdefault("seed", seed)
     joints, markers = list(ctx.model.joint_names), list(ctx.model.marker_names)
-    if not cls.follows_plan:
-        return _import(ctx, cls, set_name, options, out, t0)
+    if not cls.follows_plan:  # an importer gets the run's selection (if any) to match its rows against
+        plan, plan_info = selection_plan(ctx, set_name)
+        opts = driver_options(cls.Options, driver, given, ctx.cell, plan=tuple(plan), plan_info=plan_info)
+        return _import(ctx, cls, set_name, opts, out, t0)
     plan, plan_info = load_plan(ctx, set_name, poses, seed)
     inputs = {"model": run / MODEL}
     if plan_info["source"] != "random":
         inputs["plan"] = run / plan_info["source"]
-    drv = cls(ctx, set_name, options)
+    drv = cls(ctx, set_name, driver_options(cls.Options, driver, given, ctx.cell, plan=tuple(plan),
+                                            plan_info=plan_info))
     header_meta: dict[str, Any] = {"plan": plan_info, "joints": joints, "markers": markers} | drv.meta()
     try:
         mlog = MeasurementLog.open(out, joints, markers,
@@ -125,13 +100,13 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
     return MeasureResult(out, dict(counts), measured, skipped, time.time() - t0, driver)
 
 
-def _import(ctx: RunContext, cls, set_name: str, options: dict, out: Path, t0: float) -> MeasureResult:
+def _import(ctx: RunContext, cls, set_name: str, options: DriverOptions, out: Path, t0: float) -> MeasureResult:
     """Importers read a whole file: the measurement file is replaced in one atomic step."""
     joints, markers = list(ctx.model.joint_names), list(ctx.model.marker_names)
     drv = cls(ctx, set_name, options)
     tmp = out.with_name(f".{out.name}.import.tmp")
     try:
-        source = Path(options["file"]) if options.get("file") else None
+        source = getattr(options, "file", None)
         inputs = {"model": ctx.run / MODEL} | ({"source": source} if source and source.is_file() else {})
         header = measurement_header(out, cls.name, set_name, inputs,
                                     {"plan": {"source": "import"}, "joints": joints, "markers": markers} | drv.meta())
@@ -141,7 +116,7 @@ def _import(ctx: RunContext, cls, set_name: str, options: dict, out: Path, t0: f
             mlog.append(reading)
             n += 1
         if n == 0:
-            raise CalibError("holds no measurement rows", options.get("file") or out)
+            raise CalibError("holds no measurement rows", source or out)
         os.replace(tmp, out)
     finally:
         tmp.unlink(missing_ok=True)

@@ -13,8 +13,7 @@ import numpy as np
 
 from calibcli.artifacts import write_csv
 from calibcli.calibrated import load_calibrated, visiting_directions
-from calibcli.drivers.csvfile import check_joint_values
-from calibcli.errors import CalibError
+from calibcli.joint_csv import read_joints
 from calibcli.run import IDENTIFIED, MODEL, PREDICTIONS, load_context
 
 
@@ -39,27 +38,7 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
 
     ctx = load_context(run)
     robot = load_calibrated(ctx)
-    if not joints_file.is_file():
-        raise CalibError("joint file not found", joints_file)
-    try:
-        frame = pd.read_csv(joints_file, comment="#")
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise CalibError(f"cannot be read as CSV ({str(exc).strip().splitlines()[-1]})", joints_file) from None
-    if len(frame) == 0:
-        raise CalibError("holds no joint rows", joints_file)
-    names = list(ctx.model.joint_names)
-    cols = []
-    for j in names:
-        col = next((c for c in (f"q_{j}", j) if c in frame.columns), None)
-        if col is None:
-            raise CalibError(f"no column q_{j} (or {j}); one column per joint, radians or metres", joints_file)
-        cols.append(col)
-    Q = frame[cols].apply(pd.to_numeric, errors="coerce").to_numpy(float)
-    if not np.all(np.isfinite(Q)):
-        i, k = np.argwhere(~np.isfinite(Q))[0]
-        raise CalibError(f"'{frame[cols[k]].iloc[i]}' is not a number", joints_file, f"row {i + 2}, column {cols[k]}")
-    rows = [str(i + 2) for i in range(len(Q))]
-    check_joint_values(Q, ctx, joints_file, rows, cols)
+    frame, Q, _, _ = read_joints(joints_file, ctx.model)
     D = visiting_directions(Q)  # rows in visiting order give the approach side of every joint
     P, T = robot.predict(Q, D)
     U, U_tool = robot.bounds(Q, D)

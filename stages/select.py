@@ -24,6 +24,7 @@ from calibcli.artifacts import write_csv
 from calibcli.artifacts.samples import Samples
 from calibcli.artifacts.selection import Selection
 from calibcli.errors import CalibError
+from calibcli.joint_csv import read_joints
 from calibcli.observability import O1, criterion, jacobian_blocks, make_design
 from calibcli.run import MODEL, SAMPLES, SELECTION, RunContext, load_context, selection_path
 from calibcli.search import method, random_baseline
@@ -66,34 +67,7 @@ def load_samples(run: Path, ctx: RunContext) -> tuple[dict, list[str], np.ndarra
 
 def read_poses_file(path: Path, ctx: RunContext) -> np.ndarray:
     """User poses: a CSV with q_<joint> (or <joint>) columns, one pose per row, radians/metres."""
-    import pandas as pd
-
-    path = Path(path)
-    if not path.is_file():
-        raise CalibError("poses file not found", path)
-    try:
-        frame = pd.read_csv(path, comment="#")
-    except Exception as exc:  # noqa: BLE001 - pandas' parser errors vary
-        raise CalibError(f"not a readable CSV ({exc})", path) from None
-    Q = []
-    for j in ctx.model.joint_names:
-        col = f"q_{j}" if f"q_{j}" in frame.columns else j if j in frame.columns else None
-        if col is None:
-            raise CalibError(f"no column q_{j}; give one column per calibrated joint "
-                             f"({', '.join('q_' + n for n in ctx.model.joint_names)})", path)
-        Q.append(pd.to_numeric(frame[col], errors="coerce").to_numpy(dtype=float))
-    Q = np.stack(Q, axis=1)
-    if len(Q) == 0:
-        raise CalibError("has no poses", path)
-    bad = np.flatnonzero(~np.isfinite(Q).all(axis=1))
-    if len(bad):
-        raise CalibError("a joint value is missing or not a number", path, f"row {bad[0] + 1}")
-    out = (Q < ctx.model.lower - 1e-9) | (Q > ctx.model.upper + 1e-9)
-    if out.any():
-        r, k = np.argwhere(out)[0]
-        raise CalibError(f"joint {ctx.model.joint_names[k]} = {Q[r, k]} is outside its range "
-                         f"[{ctx.model.lower[k]}, {ctx.model.upper[k]}]", path, f"row {r + 1}")
-    return Q
+    return read_joints(Path(path), ctx.model, "poses")[1]
 
 
 def _scene(ctx: RunContext, margin: float):

@@ -263,7 +263,7 @@ def test_select_with_approach_and_verification(sampled, tmp_path):
     with pytest.raises(CalibError, match="row 1.*collides"):
         run_select(run, set_name="verification", poses_file=poses)
     poses.write_text("q_j1,q_j2,q_j3\n9,0,0\n")
-    with pytest.raises(CalibError, match="outside its range"):
+    with pytest.raises(CalibError, match="row 2, column q_j1: value 9: "):
         run_select(run, set_name="verification", poses_file=poses)
 
 

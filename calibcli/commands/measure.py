@@ -8,10 +8,10 @@ from typing import Optional
 import typer
 
 from ..console import print_table, stage_command
-from ..sim_settings import TruthSettings
+from ..driver_options import ExecOptions, SimOptions
 from .args import cell_option, run_argument
 
-TRUTH = TruthSettings()  # the simulated robot's error defaults
+SIM_DEFAULTS, EXEC_DEFAULTS = SimOptions(), ExecOptions()  # the drivers' defaults (written there only)
 
 SIM = "Simulated robot (--driver sim)"
 FILES = "Files (--driver csv / rosbag)"
@@ -29,23 +29,23 @@ def command(
     restart: bool = typer.Option(False, help="Start the campaign over instead of resuming it."),
     retries: int = typer.Option(1, help="Times a failed pose (timeout, tracker lost, too noisy) is retried."),
     noise: Optional[float] = typer.Option(None, help="Tracker noise [m] per axis (default: cell's tracker.noise).", rich_help_panel=SIM),
-    dropouts: float = typer.Option(0.0, help="Probability that a marker is not seen.", rich_help_panel=SIM),
-    outliers: float = typer.Option(0.0, help="Probability of a 5-20 mm tracker glitch per marker.", rich_help_panel=SIM),
-    compliance: float = typer.Option(TRUTH.compliance, help="Typical joint compliance [rad/(N m)] of the true robot.", rich_help_panel=SIM),
-    backlash: float = typer.Option(TRUTH.backlash, help="Typical joint half play [rad] of the true robot.", rich_help_panel=SIM),
-    placement_error: float = typer.Option(TRUTH.placement_translation, help="1-sigma translation error per joint placement [m].", rich_help_panel=SIM),
-    rotation_error: float = typer.Option(TRUTH.placement_rotation, help="1-sigma rotation error per joint placement [rad].", rich_help_panel=SIM),
-    marker_error: float = typer.Option(TRUTH.marker, help="1-sigma error of each marker point [m].", rich_help_panel=SIM),
-    delay: float = typer.Option(0.0, help="Seconds to wait per pose (rehearse a campaign's timing).", rich_help_panel=SIM),
+    dropouts: Optional[float] = typer.Option(None, help=f"Probability that a marker is not seen (default {SIM_DEFAULTS.dropouts:g}).", rich_help_panel=SIM),
+    outliers: Optional[float] = typer.Option(None, help=f"Probability of a 5-20 mm tracker glitch per marker (default {SIM_DEFAULTS.outliers:g}).", rich_help_panel=SIM),
+    compliance: Optional[float] = typer.Option(None, help=f"Typical joint compliance [rad/(N m)] of the true robot (default {SIM_DEFAULTS.compliance:g}).", rich_help_panel=SIM),
+    backlash: Optional[float] = typer.Option(None, help=f"Typical joint half play [rad] of the true robot (default {SIM_DEFAULTS.backlash:g}).", rich_help_panel=SIM),
+    placement_error: Optional[float] = typer.Option(None, help=f"1-sigma translation error per joint placement [m] (default {SIM_DEFAULTS.placement_error:g}).", rich_help_panel=SIM),
+    rotation_error: Optional[float] = typer.Option(None, help=f"1-sigma rotation error per joint placement [rad] (default {SIM_DEFAULTS.rotation_error:g}).", rich_help_panel=SIM),
+    marker_error: Optional[float] = typer.Option(None, help=f"1-sigma error of each marker point [m] (default {SIM_DEFAULTS.marker_error:g}).", rich_help_panel=SIM),
+    delay: Optional[float] = typer.Option(None, help=f"Seconds to wait per pose (rehearse a campaign's timing; default {SIM_DEFAULTS.delay:g}).", rich_help_panel=SIM),
     file: Optional[Path] = typer.Option(None, "--file", help="CSV file to import.", rich_help_panel=FILES),
     map_file: Optional[Path] = typer.Option(None, "--map", help="Column map YAML for --driver csv.", rich_help_panel=FILES),
     positions: Optional[str] = typer.Option(None, "--positions", help="--driver mukca: only these tool positions (comma-separated).", rich_help_panel=FILES),
     skip_positions: Optional[str] = typer.Option(None, "--skip-positions", help="--driver mukca: all tool positions but these.", rich_help_panel=FILES),
     bag: Optional[Path] = typer.Option(None, "--bag", help="ROS 1/2 bag to replay (--driver rosbag).", rich_help_panel=FILES),
     bridge: Optional[str] = typer.Option(None, "--command", help="Bridge process speaking calib's JSON-lines protocol ({run}, {set}, {python} are filled in).", rich_help_panel=LIVE),
-    timeout: Optional[float] = typer.Option(None, help="Seconds a bridge may take for move_to and reads (default: measure.exec.timeout, 30).", rich_help_panel=LIVE),
-    settle_timeout: Optional[float] = typer.Option(None, help="Seconds the robot may take to settle (default: measure.exec.settle_timeout, 10).", rich_help_panel=LIVE),
-    max_std: Optional[float] = typer.Option(None, help="Marker spread [m] beyond which a pose is too noisy (default: measure.exec.max_std, 5e-4).", rich_help_panel=LIVE),
+    timeout: Optional[float] = typer.Option(None, help=f"Seconds a bridge may take for move_to and reads (default: measure.exec.timeout, {EXEC_DEFAULTS.timeout:g}).", rich_help_panel=LIVE),
+    settle_timeout: Optional[float] = typer.Option(None, help=f"Seconds the robot may take to settle (default: measure.exec.settle_timeout, {EXEC_DEFAULTS.settle_timeout:g}).", rich_help_panel=LIVE),
+    max_std: Optional[float] = typer.Option(None, help=f"Marker spread [m] beyond which a pose is too noisy (default: measure.exec.max_std, {EXEC_DEFAULTS.max_std:g}).", rich_help_panel=LIVE),
 ) -> None:
     """Measure the planned poses (or import a file): one synchronised row per pose, resumable."""
     from stages.measure import run_measure
@@ -53,12 +53,14 @@ def command(
 
     run = ensure_model(run, cell)
 
-    options = {"noise": noise, "dropouts": dropouts, "outliers": outliers, "compliance": compliance,
-               "backlash": backlash, "placement_error": placement_error, "rotation_error": rotation_error,
-               "marker_error": marker_error, "delay": delay, "file": file, "map": map_file, "bag": bag,
-               "positions": positions, "skip_positions": skip_positions,
-               "command": bridge, "timeout": timeout, "settle_timeout": settle_timeout, "max_std": max_std}
-    res = run_measure(run, driver, set_name, options, poses=poses, seed=seed, restart=restart, retries=retries)
+    # the values given on the command line (None = not given): the driver's Options merge them with
+    # cell.yaml and its defaults (calibcli.drivers.options.driver_options) and refuse what it does not take
+    given = {"noise": noise, "dropouts": dropouts, "outliers": outliers, "compliance": compliance,
+             "backlash": backlash, "placement_error": placement_error, "rotation_error": rotation_error,
+             "marker_error": marker_error, "delay": delay, "file": file, "map": map_file, "bag": bag,
+             "positions": positions, "skip_positions": skip_positions,
+             "command": bridge, "timeout": timeout, "settle_timeout": settle_timeout, "max_std": max_std}
+    res = run_measure(run, driver, set_name, given, poses=poses, seed=seed, restart=restart, retries=retries)
     rows = [[k, v] for k, v in sorted(res.counts.items())]
     rows += [["measured now", res.measured_now], ["already on disk", res.skipped],
              ["seconds", f"{res.seconds:.1f}"]]

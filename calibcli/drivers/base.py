@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Iterator
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
+from ..driver_options import DriverOptions, driver_options
 from ..errors import CalibError
 from ..measurements import Reading
+from ..plan import PlannedPose
 from ..run import RunContext
 
 BUILTIN = {
@@ -24,15 +25,6 @@ BUILTIN = {
 }
 
 
-@dataclass(frozen=True)
-class PlannedPose:
-    """A joint target to visit; approach poses are visited but not measured."""
-
-    pose: str
-    q: np.ndarray
-    kind: str = "measure"
-
-
 class Driver(ABC):
     """One source of measurements. Subclasses implement `readings` (and may use `options`)."""
 
@@ -41,9 +33,16 @@ class Driver(ABC):
     #: that read whatever a file holds.
     follows_plan: ClassVar[bool] = True
 
-    def __init__(self, ctx: RunContext, set_name: str, options: dict[str, Any]):
+    #: the driver's typed options (calibcli.drivers.options): its settings and their defaults
+    Options: ClassVar[type[DriverOptions]] = DriverOptions
+
+    def __init__(self, ctx: RunContext, set_name: str, options: DriverOptions | dict[str, Any]):
+        """`options`: the driver's Options, or the given values (name -> value, None = not given),
+        merged with cell.yaml and the defaults by `driver_options`."""
         self.ctx = ctx
         self.set_name = set_name
+        if not isinstance(options, DriverOptions):
+            options = driver_options(self.Options, self.name, dict(options), ctx.cell)
         self.options = options
         self.start_q: np.ndarray | None = None
 

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from ..driver_options import ExecOptions
 from ..errors import CalibError
 from ..measurements import Reading
 from .base import Driver, PlannedPose
@@ -32,7 +33,7 @@ from .base import Driver, PlannedPose
 log = logging.getLogger(__name__)
 
 PROTOCOL = 1
-DEFAULTS: dict[str, Any] = {"timeout": 30.0, "settle_timeout": 10.0, "max_std": 5e-4, "start_timeout": 60.0}
+DEFAULTS = ("timeout", "settle_timeout", "max_std", "start_timeout")  # the settings recorded (ExecOptions)
 STATUS_OF_ERROR = {"unreachable": "unreachable", "timeout": "timeout", "tracker_lost": "tracker_lost",
                    "too_noisy": "too_noisy"}
 #: status when a step fails with an error code calib does not know
@@ -204,27 +205,17 @@ class ExecDriver(Driver):
 
     name = "exec"
     follows_plan = True
-    #: the cell.yaml section under `measure` holding the settings (a subclass may use its own)
-    section = "exec"
 
-    def __init__(self, ctx, set_name, options: dict[str, Any]):
+    Options = ExecOptions
+
+    def __init__(self, ctx, set_name, options: ExecOptions | dict[str, Any]):
         super().__init__(ctx, set_name, options)
-        cfg = (ctx.cell.raw.get("measure") or {}).get(self.section) or {}
-        if not isinstance(cfg, dict):
-            raise CalibError(f"measure.{self.section} must be a mapping of settings", ctx.cell.path,
-                             f"field measure.{self.section}")
-        self.command = options.get("command") or cfg.get("command")
+        o: ExecOptions = self.options
+        self.command = o.command
         if not self.command:
             raise CalibError('--driver exec needs --command "CMD" (or measure.exec.command in cell.yaml): '
                              "the bridge process that moves the robot and reads the tracker")
-        self.settings: dict[str, float] = {}
-        for key, default in DEFAULTS.items():
-            value = options.get(key) if options.get(key) is not None else cfg.get(key, default)
-            try:
-                self.settings[key] = float(value)
-            except (TypeError, ValueError):
-                raise CalibError(f"{key} must be a number, got {value!r}", ctx.cell.path,
-                                 f"field measure.{self.section}.{key}") from None
+        self.settings: dict[str, float] = {k: getattr(o, k) for k in DEFAULTS}
         self.joints = list(ctx.model.joint_names)
         self.markers = list(ctx.model.marker_names)
         self.proc: BridgeProcess | None = None

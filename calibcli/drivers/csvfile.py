@@ -18,50 +18,12 @@ from typing import Any
 
 import numpy as np
 
+from ..driver_options import CsvOptions
 from ..errors import CalibError
+from ..joint_csv import check_joint_values, joint_columns, read_table, row_names
+from ..joint_csv import numbers as column_numbers
 from ..measurements import Reading
 from .base import Driver, PlannedPose
-
-LIMIT_TOL_ABS = 1e-3  # [rad or m] values this far past a limit are accepted (real data sits on limits)
-LIMIT_TOL_REL = 0.005  # ... or this fraction of the joint range, whichever is larger
-
-
-def check_joint_values(Q: np.ndarray, ctx, path: Path, rows: list[str], columns: list[str]) -> None:
-    """Refuse values past the limits (beyond a small tolerance) or that look like degrees."""
-    m = ctx.model
-    for j in range(m.n_joints):
-        if not m.is_bounded(j):  # a continuous joint may read any angle
-            continue
-        lo, hi = m.lower[j], m.upper[j]
-        tol = max(LIMIT_TOL_ABS, LIMIT_TOL_REL * (hi - lo))
-        bad = np.flatnonzero((Q[:, j] < lo - tol) | (Q[:, j] > hi + tol))
-        if len(bad) == 0:
-            continue
-        i = bad[0]
-        v = Q[i, j]
-        units = 2 * len(bad) > len(Q)  # other units: most of the column is out of range, not a few values
-        if units and m.joint_types[j] == "revolute" and np.all(np.abs(Q[:, j]) <= 360.0) and \
-                np.all((np.radians(Q[:, j]) >= lo - tol) & (np.radians(Q[:, j]) <= hi + tol)):
-            hint = "it looks like degrees: give radians"
-        elif units and m.joint_types[j] == "prismatic" and np.all(Q[:, j] / 1000.0 <= hi + tol):
-            hint = "it looks like millimetres: give metres"
-        else:
-            hint = f"outside the joint range [{lo:.6g}, {hi:.6g}]; check the column or the cell's joint range"
-        raise CalibError(f"value {v:.6g}: {hint}", path, f"row {rows[i]}, column {columns[j]}")
-
-
-def _short_row(path: Path, width: int) -> tuple[int, int] | None:
-    """(line number, field count) of the first non-blank row with fewer fields than the header."""
-    import csv
-
-    with open(path, newline="", encoding="utf-8") as f:
-        reader = csv.reader(f)
-        next(reader, None)
-        for fields in reader:
-            if fields and len(fields) < width:
-                return reader.line_num, len(fields)
-    return None
-
 
 MAP_FIELDS = {"pose": str, "time": str, "joints": dict, "markers": dict, "std": dict, "scale": dict}
 
@@ -95,16 +57,19 @@ class CsvDriver(Driver):
     name = "csv"
     follows_plan = False
 
-    def __init__(self, ctx, set_name, options: dict[str, Any]):
+    Options = CsvOptions
+
+    def __init__(self, ctx, set_name, options: CsvOptions | dict[str, Any]):
         super().__init__(ctx, set_name, options)
-        if not options.get("file"):
+        options: CsvOptions = self.options
+        if not options.file:
             raise CalibError("--driver csv needs --file F")
-        self.path = Path(options["file"])
+        self.path = Path(options.file)
         self.map: dict[str, Any] = {}
-        if options.get("map"):
+        if options.map:
             import yaml
 
-            mp = Path(options["map"])
+            mp = Path(options.map)
             if not mp.is_file():
                 raise CalibError("column map not found", mp)
             try:
@@ -117,29 +82,8 @@ class CsvDriver(Driver):
     def meta(self) -> dict[str, Any]:
         return {"source": self.path.name, "map": self.map}
 
-    def _column(self, frame, wanted: list[str], what: str) -> str:
-        for c in wanted:
-            if c in frame.columns:
-                return c
-        raise CalibError(f"no column for {what} (looked for {', '.join(wanted)}); add it or map it with --map",
-                         self.path)
-
     def readings(self, plan: list[PlannedPose]) -> Iterator[Reading]:
-        import pandas as pd
-
-        if not self.path.is_file():
-            raise CalibError("measurement file not found", self.path)
-        try:
-            frame = pd.read_csv(self.path, comment=None, skip_blank_lines=True)
-        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-            raise CalibError(f"cannot be read as CSV ({str(exc).strip().splitlines()[-1]})", self.path) from None
-        if len(frame) == 0:
-            raise CalibError("holds no measurement rows (only the column names)", self.path)
-        short = _short_row(self.path, len(frame.columns))
-        if short is not None:
-            line, n = short
-            raise CalibError(f"this row ends after {n} of the {len(frame.columns)} columns (is the file cut off?)",
-                             self.path, f"row {line}, column {frame.columns[n]}")
+        frame = read_table(self.path, "measurement", comment=None)
         m = self.ctx.model
         jmap = self.map.get("joints", {})
         mmap = self.map.get("markers", {})
@@ -151,7 +95,7 @@ class CsvDriver(Driver):
             if key not in m.marker_names:
                 raise CalibError(f"maps marker '{key}', which the cell does not define; markers are: "
                                  + ", ".join(m.marker_names), getattr(self, "map_path", self.path), "field markers")
-        jcols = [self._column(frame, [jmap[j]] if j in jmap else [f"q_{j}", j], f"joint {j}") for j in m.joint_names]
+        jcols = joint_columns(frame, list(m.joint_names), self.path, jmap)
         mcols = []
         for name in m.marker_names:
             cols = mmap.get(name, [f"{name}_{c}" for c in "xyz"])
@@ -161,30 +105,18 @@ class CsvDriver(Driver):
             mcols.append(cols)
         pose_col = self.map.get("pose", "pose")
         poses = [str(v) for v in frame[pose_col]] if pose_col in frame.columns else [f"r{i + 1:04d}" for i in range(len(frame))]
-        row_names = [str(i + 2) for i in range(len(frame))]  # file line numbers (line 1 = column names)
+        rows = row_names(frame)
         seen_ids: set[str] = set()
         for i, p in enumerate(poses):
             if p in seen_ids:
-                raise CalibError(f"pose id '{p}' appears twice", self.path, f"row {row_names[i]}, column {pose_col}")
+                raise CalibError(f"pose id '{p}' appears twice", self.path, f"row {rows[i]}, column {pose_col}")
             seen_ids.add(p)
 
         def numbers(col: str, allow_blank: bool, need: str) -> np.ndarray:
-            values = pd.to_numeric(frame[col], errors="coerce").to_numpy(float)
-            raw = frame[col]
-            text = np.isnan(values) & raw.notna().to_numpy()
-            blank = raw.isna().to_numpy()
-            bad = text | (~np.isfinite(values) & ~np.isnan(values))
-            if not allow_blank:
-                bad |= blank
-            if bad.any():
-                i = int(np.argmax(bad))
-                what = "is empty" if blank[i] else f"'{raw.iloc[i]}' is not a number"
-                raise CalibError(f"{what}; {need}", self.path,
-                                 f"row {row_names[i]}, column {col}")
-            return values
+            return column_numbers(frame, col, self.path, allow_blank, need)
 
         Q = np.stack([numbers(c, False, "every pose needs finite joint values") for c in jcols], axis=1)
-        check_joint_values(Q, self.ctx, self.path, row_names, jcols)
+        check_joint_values(Q, m, self.path, rows, jcols)
         length_scale = float((self.map.get("scale") or {}).get("length", 1.0))
         P = np.stack([np.stack([numbers(c, True, "give the coordinate in metres, or leave it blank when the marker "
                                         "was not seen") for c in cols], axis=1) for cols in mcols], axis=1) * length_scale
@@ -193,12 +125,12 @@ class CsvDriver(Driver):
             i, k = np.argwhere(partial)[0]
             col = next(c for c, v in zip(mcols[k], P[i, k]) if np.isnan(v))
             raise CalibError(f"marker {m.marker_names[k]} has some coordinates blank; leave all three blank "
-                             "when it was not seen", self.path, f"row {row_names[i]}, column {col}")
+                             "when it was not seen", self.path, f"row {rows[i]}, column {col}")
         lost = np.isnan(P[..., 0]).all(axis=1)
         if lost.any():
             i = int(np.argmax(lost))
             raise CalibError("no marker was seen in this row; remove the row or fill in the markers",
-                             self.path, f"row {row_names[i]}")
+                             self.path, f"row {rows[i]}")
         if np.nanmax(np.abs(P)) > 50.0:
             raise CalibError(f"marker coordinates up to {np.nanmax(np.abs(P)):.4g}: give metres (or set "
                              "scale.length in the map)", self.path)

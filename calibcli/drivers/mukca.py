@@ -18,10 +18,11 @@ from typing import Any
 
 import numpy as np
 
+from ..driver_options import MukcaOptions
 from ..errors import CalibError
+from ..joint_csv import check_joint_values
 from ..measurements import Reading
 from .base import Driver, PlannedPose
-from .csvfile import check_joint_values
 
 SOCKET_FILE = re.compile(r"^(hole_\d+)\.csv$")
 
@@ -78,13 +79,16 @@ class MukcaDriver(Driver):
     name = "mukca"
     follows_plan = False
 
-    def __init__(self, ctx, set_name, options: dict[str, Any]):
+    Options = MukcaOptions
+
+    def __init__(self, ctx, set_name, options: MukcaOptions | dict[str, Any]):
         super().__init__(ctx, set_name, options)
-        if not options.get("file"):
+        options: MukcaOptions = self.options
+        if not options.file:
             raise CalibError("--driver mukca needs --file FOLDER (a MUKCa tool-position folder, or a folder of them)")
-        self.root = Path(options["file"])
-        self.only = name_list(options.get("positions"))
-        self.skip = name_list(options.get("skip_positions"))
+        self.root = Path(options.file)
+        self.only = name_list(options.positions)
+        self.skip = name_list(options.skip_positions)
 
     def meta(self) -> dict[str, Any]:
         return {"source": self.root.name, "mukca": {"positions": self.only or "all", "skipped": self.skip}}
@@ -114,7 +118,7 @@ class MukcaDriver(Driver):
                                      "with points [hole_0, hole_1] (and their distance) under `artefacts` in "
                                      "cell.yaml; see docs/cell.md", f)
                 Q = read_joint_file(f, model.n_joints)
-                check_joint_values(Q, self.ctx, f, [str(i + 1) for i in range(len(Q))],
+                check_joint_values(Q, self.ctx.model, f, [str(i + 1) for i in range(len(Q))],
                                    [f"{i + 1} ({j})" for i, j in enumerate(model.joint_names)])
                 batches.append((point, Q))
         for point, Q in batches:

@@ -8,6 +8,7 @@ retries and resuming are the exec driver's. See docs/measure.md.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import os
 import shutil
@@ -16,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ..bridges.ros_tracker import ConfigError
+from ..driver_options import RosOptions, driver_options
 from ..errors import CalibError
 from .bridge import ExecDriver
 
@@ -39,9 +41,9 @@ class RosDriver(ExecDriver):
     """The exec driver with calib's own ROS bridge as the command and `measure.ros` as its settings."""
 
     name = "ros"
-    section = "ros"
+    Options = RosOptions
 
-    def __init__(self, ctx, set_name, options: dict[str, Any]):
+    def __init__(self, ctx, set_name, options: RosOptions | dict[str, Any]):
         from ..bridges.ros_core import Settings
 
         raw = (ctx.cell.raw.get("measure") or {}).get("ros")
@@ -54,8 +56,10 @@ class RosDriver(ExecDriver):
             raise CalibError(exc.message, ctx.cell.path, f"field {exc.field}") from None
         script, module = BRIDGES[self.ros.text["middleware"]]
         path = Path(__file__).resolve().parent.parent / "bridges" / script
-        command = options.get("command") or [bridge_python(self.ros.text["python"], module), str(path)]
-        super().__init__(ctx, set_name, dict(options) | {"command": command})
+        if not isinstance(options, RosOptions):
+            options = driver_options(RosOptions, self.name, dict(options), ctx.cell)
+        command = options.command or [bridge_python(self.ros.text["python"], module), str(path)]
+        super().__init__(ctx, set_name, dataclasses.replace(options, command=command))
 
     def hello_fields(self) -> dict[str, Any]:
         return {"settings": self.ros.raw}

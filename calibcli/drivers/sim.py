@@ -9,8 +9,9 @@ from typing import Any
 
 import numpy as np
 
+from ..driver_options import SimOptions
 from ..measurements import Reading, approach_directions
-from ..simulation import TruthSettings, truth_for_run
+from ..simulation import truth_for_run
 from .base import Driver, PlannedPose
 
 
@@ -18,15 +19,14 @@ class SimDriver(Driver):
     """The robot reaches every target exactly; the tracker sees the true robot plus noise."""
 
     name = "sim"
+    Options = SimOptions
 
-    def __init__(self, ctx, set_name, options: dict[str, Any]):
+    def __init__(self, ctx, set_name, options: SimOptions | dict[str, Any]):
         super().__init__(ctx, set_name, options)
-        o = options
-        self.settings = TruthSettings.from_options(o)
-        self.noise = float(o["noise"]) if o.get("noise") is not None else ctx.cell.tracker_noise
-        self.dropouts = float(o.get("dropouts", 0.0))
-        self.outliers = float(o.get("outliers", 0.0))
-        self.delay = float(o.get("delay", 0.0))
+        o: SimOptions = self.options
+        self.settings = o.truth()
+        self.noise = o.noise if o.noise is not None else ctx.cell.tracker_noise
+        self.dropouts, self.outliers, self.delay = o.dropouts, o.outliers, o.delay
         self.truth = truth_for_run(ctx, self.settings)
         self.prev_q: np.ndarray | None = None
         self.prev_dir: np.ndarray | None = None

@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from ..driver_options import SimFixedOptions
 from ..errors import CalibError
 from ..fixed_point_sim import FixedPointWorld
 from ..measurements import Reading
-from ..sim_settings import TruthSettings
 from ..simulation import truth_for_run
 from .base import Driver, PlannedPose
 from .mukca import name_list
@@ -45,13 +45,16 @@ class SimFixedDriver(Driver):
     name = "sim-fixed"
     follows_plan = False
 
-    def __init__(self, ctx, set_name, options: dict[str, Any]):
+    Options = SimFixedOptions
+
+    def __init__(self, ctx, set_name, options: SimFixedOptions | dict[str, Any]):
         super().__init__(ctx, set_name, options)
-        self.settings = TruthSettings.from_options(options)
-        self.per_point = int(options.get("poses") or DEFAULT_POSTURES)
-        self.play = options.get("noise")
-        self.slips = float(options.get("outliers") or 0.0)
-        self.points = campaign_points(ctx, name_list(options.get("positions")))
+        o: SimFixedOptions = self.options
+        self.settings = o.truth()
+        self.per_point = int(o.poses or DEFAULT_POSTURES)
+        self.play = o.noise
+        self.slips = o.outliers
+        self.points = campaign_points(ctx, name_list(o.positions))
         self.world = FixedPointWorld(ctx, truth_for_run(ctx, self.settings), self.settings.seed)
 
     def meta(self) -> dict[str, Any]:

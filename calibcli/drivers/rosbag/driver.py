@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ...driver_options import BagOptions
 from ...errors import CalibError
 from ...measurements import Reading
 from ..base import Driver, PlannedPose
@@ -26,11 +27,13 @@ class RosbagDriver(Driver):
     name = "rosbag"
     follows_plan = False
 
-    def __init__(self, ctx, set_name, options: dict[str, Any]):
+    Options = BagOptions
+
+    def __init__(self, ctx, set_name, options: BagOptions | dict[str, Any]):
         super().__init__(ctx, set_name, options)
-        if not options.get("bag"):
+        if not self.options.bag:
             raise CalibError("--driver rosbag needs --bag PATH (a ROS 1 .bag file or a ROS 2 bag folder)")
-        self.path = Path(options["bag"])
+        self.path = Path(self.options.bag)
         self.settings = bag_settings((ctx.cell.raw.get("measure") or {}).get("rosbag"),
                                      list(ctx.model.marker_names), ctx.cell.path)
         self.where = self.settings.where
@@ -103,12 +106,11 @@ class RosbagDriver(Driver):
 
     def _match(self, plateaus: list[Plateau], info: dict[str, Any]) -> None:
         """Give plateaus the pose ids of the plan they reached; report unreached plans, unmatched plateaus."""
-        from stages.measure import load_plan, selection_path
-
-        plan: list[PlannedPose] = []
-        if selection_path(self.ctx.run, self.set_name).exists():
-            plan, plan_info = load_plan(self.ctx, self.set_name, None, 0)
-            info["plan"] = plan_info
+        if "unreadable" in self.options.plan_info:
+            raise CalibError(self.options.plan_info["unreadable"])
+        plan: list[PlannedPose] = list(self.options.plan)  # the run's selection for the set, if any
+        if plan:
+            info["plan"] = self.options.plan_info
         tol = self.cfg["match_tolerance"]
         unmatched: list[dict[str, Any]] = []
         if plan:

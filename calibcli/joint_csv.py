@@ -1,0 +1,123 @@
+"""The one reader of user CSV files with joint values (imports, --poses, predict's --file).
+
+Columns `q_<joint>` or the bare joint name (or mapped ones), radians or metres; rows are named by
+their line in the file (line 1 = the column names). Values past a joint's limits beyond a small
+tolerance are refused, with a hint when the column looks like degrees or millimetres.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import CalibError
+
+LIMIT_TOL_ABS = 1e-3  # [rad or m] values this far past a limit are accepted (real data sits on limits)
+LIMIT_TOL_REL = 0.005  # ... or this fraction of the joint range, whichever is larger
+
+
+def read_table(path: Path, what: str, comment: str | None = "#"):
+    """A user CSV as a DataFrame: refused when missing, unreadable, empty or cut short."""
+    import pandas as pd
+
+    path = Path(path)
+    if not path.is_file():
+        raise CalibError(f"{what} file not found", path)
+    try:
+        frame = pd.read_csv(path, comment=comment, skip_blank_lines=True)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise CalibError(f"cannot be read as CSV ({str(exc).strip().splitlines()[-1]})", path) from None
+    if len(frame) == 0:
+        raise CalibError(f"holds no {what} rows (only the column names)", path)
+    short = _short_row(path, len(frame.columns), comment)
+    if short is not None:
+        line, n = short
+        raise CalibError(f"this row ends after {n} of the {len(frame.columns)} columns (is the file cut off?)",
+                         path, f"row {line}, column {frame.columns[n]}")
+    return frame
+
+
+def _short_row(path: Path, width: int, comment: str | None) -> tuple[int, int] | None:
+    """(line number, field count) of the first non-blank row with fewer fields than the header."""
+    import csv
+
+    with open(path, newline="", encoding="utf-8") as f:
+        reader = csv.reader(line for line in f if not (comment and line.startswith(comment)))
+        next(reader, None)
+        for fields in reader:
+            if fields and len(fields) < width:
+                return reader.line_num, len(fields)
+    return None
+
+
+def row_names(frame) -> list[str]:
+    """Each row's line in the file (line 1 = the column names)."""
+    return [str(i + 2) for i in range(len(frame))]
+
+
+def joint_columns(frame, joints: list[str], path: Path, mapping: dict[str, str] | None = None) -> list[str]:
+    """The column of each joint: mapping[joint], else q_<joint>, else the bare joint name."""
+    mapping = mapping or {}
+    cols = []
+    for j in joints:
+        wanted = [mapping[j]] if j in mapping else [f"q_{j}", j]
+        col = next((c for c in wanted if c in frame.columns), None)
+        if col is None:
+            raise CalibError(f"no column for joint {j} (looked for {', '.join(wanted)}); one column per calibrated "
+                             "joint, radians or metres (or map it with --map)", path)
+        cols.append(col)
+    return cols
+
+
+def numbers(frame, col: str, path: Path, allow_blank: bool, need: str) -> np.ndarray:
+    """A column as floats; text, infinities (and blanks unless allowed) refused naming the cell."""
+    import pandas as pd
+
+    values = pd.to_numeric(frame[col], errors="coerce").to_numpy(float)
+    raw = frame[col]
+    text = np.isnan(values) & raw.notna().to_numpy()
+    blank = raw.isna().to_numpy()
+    bad = text | (~np.isfinite(values) & ~np.isnan(values))
+    if not allow_blank:
+        bad |= blank
+    if bad.any():
+        i = int(np.argmax(bad))
+        what = "is empty" if blank[i] else f"'{raw.iloc[i]}' is not a number"
+        raise CalibError(f"{what}; {need}", path, f"row {row_names(frame)[i]}, column {col}")
+    return values
+
+
+def check_joint_values(Q: np.ndarray, model: Any, path: Path, rows: list[str], columns: list[str]) -> None:
+    """Refuse values past the limits (beyond a small tolerance) or that look like degrees."""
+    m = model
+    for j in range(m.n_joints):
+        if not m.is_bounded(j):  # a continuous joint may read any angle
+            continue
+        lo, hi = m.lower[j], m.upper[j]
+        tol = max(LIMIT_TOL_ABS, LIMIT_TOL_REL * (hi - lo))
+        bad = np.flatnonzero((Q[:, j] < lo - tol) | (Q[:, j] > hi + tol))
+        if len(bad) == 0:
+            continue
+        i = bad[0]
+        v = Q[i, j]
+        units = 2 * len(bad) > len(Q)  # other units: most of the column is out of range, not a few values
+        if units and m.joint_types[j] == "revolute" and np.all(np.abs(Q[:, j]) <= 360.0) and \
+                np.all((np.radians(Q[:, j]) >= lo - tol) & (np.radians(Q[:, j]) <= hi + tol)):
+            hint = "it looks like degrees: give radians"
+        elif units and m.joint_types[j] == "prismatic" and np.all(Q[:, j] / 1000.0 <= hi + tol):
+            hint = "it looks like millimetres: give metres"
+        else:
+            hint = f"outside the joint range [{lo:.6g}, {hi:.6g}]; check the column or the cell's joint range"
+        raise CalibError(f"value {v:.6g}: {hint}", path, f"row {rows[i]}, column {columns[j]}")
+
+
+def read_joints(path: Path, model: Any, what: str = "joint"):
+    """A file of joint values -> (frame, Q (N, n), columns, row names), every value checked."""
+    frame = read_table(path, what)
+    cols = joint_columns(frame, list(model.joint_names), Path(path))
+    Q = np.stack([numbers(frame, c, Path(path), False, "every row needs finite joint values") for c in cols], axis=1)
+    rows = row_names(frame)
+    check_joint_values(Q, model, Path(path), rows, cols)
+    return frame, Q, cols, rows

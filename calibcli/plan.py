@@ -1,0 +1,58 @@
+"""The plan of a measurement set: the poses to visit, from the run's selection or a seeded random draw."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .artifacts import sha256_file
+from .artifacts.selection import Selection
+from .errors import CalibError
+from .run import RunContext, selection_path
+
+
+@dataclass(frozen=True)
+class PlannedPose:
+    """A joint target to visit; approach poses are visited but not measured."""
+
+    pose: str
+    q: np.ndarray
+    kind: str = "measure"
+
+
+def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> tuple[list[PlannedPose], dict[str, Any]]:
+    """The poses to visit: the run's selection for this set, else a seeded random draw of `poses`."""
+    sel = selection_path(ctx.run, set_name)
+    joints = list(ctx.model.joint_names)
+    if sel.exists() and poses is None:
+        frame = Selection.read(sel, rerun=Selection.remake(ctx.run, set_name)).table
+        cols = [f"q_{j}" for j in joints]
+        missing = [c for c in cols if c not in frame.columns]
+        if missing:
+            raise CalibError(f"column {missing[0]} is missing; rerun `calib select {ctx.run}`", sel)
+        kinds = frame["kind"] if "kind" in frame.columns else ["measure"] * len(frame)
+        plan = [PlannedPose(str(p), row.astype(float), str(k))
+                for p, row, k in zip(frame["pose"], frame[cols].to_numpy(float), kinds)]
+        return plan, {"source": sel.name, "sha256": sha256_file(sel)}
+    if poses is None:
+        raise CalibError(f"no {sel.name} in the run: run `calib select {ctx.run}` first, or give --poses N "
+                         "for a random draw inside the joint ranges", ctx.run)
+    if poses < 1:
+        raise CalibError(f"--poses must be positive, got {poses}")
+    rng = np.random.default_rng([seed, 1 if set_name == "verification" else 0])
+    Q = rng.uniform(ctx.model.lower, ctx.model.upper, size=(poses, ctx.model.n_joints))
+    prefix = "c" if set_name == "calibration" else "v"
+    plan = [PlannedPose(f"{prefix}{i + 1:03d}", q) for i, q in enumerate(Q)]
+    return plan, {"source": "random", "count": poses, "seed": seed}
+
+
+def selection_plan(ctx: RunContext, set_name: str) -> tuple[list[PlannedPose], dict[str, Any]]:
+    """The run's selection for the set when there is one (what an importer matches against), else none."""
+    if not selection_path(ctx.run, set_name).exists():
+        return [], {}
+    try:
+        return load_plan(ctx, set_name, None, 0)
+    except CalibError as exc:  # only a driver that matches against the plan needs it: it raises this then
+        return [], {"unreadable": str(exc)}
