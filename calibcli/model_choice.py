@@ -1,7 +1,8 @@
 """Choosing the error model from the data: candidates compared by cross-validation over poses.
 
 The calibration poses are dealt into K folds by a seeded permutation (the same on every
-machine). Each candidate is fitted on K-1 folds, warm-started from the richest candidate's
+machine), R times over with different permutations (repeated K-fold: with a few dozen poses one
+dealing alone can flip the choice). Each candidate is fitted on K-1 folds, warm-started from the richest candidate's
 fit and without outlier rounds (the readings that fit rejected stay out of every fold), and
 predicts the held-out fold. A candidate's CV error is the RMS over every held-out reading. The
 winner is the candidate with the fewest free parameters whose mean per-pose excess of held-out
@@ -35,7 +36,7 @@ class Candidate:
     model: str  # error-model name, e.g. "geometric+compliance"
     fix: tuple[str, ...] = ()
     free: tuple[str, ...] = ()
-    prune: float = 1e-6  # rank-analysis threshold: weaker directions are held at nominal
+    prune: float = 1.0  # how many times resolvable a parameter's own effect must be (weaker: held at nominal)
 
 
 @dataclass
@@ -58,9 +59,9 @@ class Score:
                 "chosen": self.chosen}
 
 
-def pose_folds(n_poses: int, folds: int, seed: int) -> np.ndarray:
-    """(n_poses,) fold index of each pose: a seeded permutation dealt round-robin."""
-    order = np.random.default_rng(seed).permutation(n_poses)
+def pose_folds(n_poses: int, folds: int, seed: int, repeat: int = 0) -> np.ndarray:
+    """(n_poses,) fold index of each pose: a seeded permutation dealt round-robin (one per repeat)."""
+    order = np.random.default_rng([seed, repeat] if repeat else seed).permutation(n_poses)
     out = np.empty(n_poses, int)
     out[order] = np.arange(n_poses) % folds
     return out
@@ -88,12 +89,21 @@ def warm_start(problem: Problem, values: dict[str, float]) -> tuple[np.ndarray, 
     return z[:P], z[P:]
 
 
-def held_out(problem: Problem, folds: np.ndarray, keep: list[np.ndarray], solver: Callable[[], Solver],
+def held_out(problem: Problem, dealings: list[np.ndarray], keep: list[np.ndarray], solver: Callable[[], Solver],
              values: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
-    """Per pose, the sum of squared held-out errors [m^2] and their count (each pose is held out once)."""
+    """Per pose, the sum of squared held-out errors [m^2] and their count (held out once per dealing)."""
     camp = problem.campaign
     theta0, own0 = warm_start(problem, values)
-    poses, _ = global_poses(camp)
+    poses, n = global_poses(camp)
+    out, count = np.zeros(n), np.zeros(n)
+    for folds in dealings:
+        o, c = _held_out_once(problem, folds, keep, solver, theta0, own0, poses)
+        out, count = out + o, count + c
+    return out, count
+
+
+def _held_out_once(problem, folds, keep, solver, theta0, own0, poses) -> tuple[np.ndarray, np.ndarray]:
+    camp = problem.campaign
     out, count = np.zeros(len(folds)), np.zeros(len(folds))
     for k in range(int(folds.max()) + 1):
         train, test = [], []
@@ -109,7 +119,7 @@ def held_out(problem: Problem, folds: np.ndarray, keep: list[np.ndarray], solver
     return out, count
 
 
-def score(problem: Problem, candidate: Candidate, folds: np.ndarray, keep: list[np.ndarray],
+def score(problem: Problem, candidate: Candidate, folds: list[np.ndarray], keep: list[np.ndarray],
           solver: Callable[[], Solver], values: dict[str, float]) -> Score:
     s = Score(candidate, len(problem.free), problem.rank.condition_number)
     sums, count = held_out(problem, folds, keep, solver, values)
@@ -152,12 +162,12 @@ def rich_fit(problem: Problem, solver: Solver, reject_sigma: float, max_rounds: 
 
 @dataclass(frozen=True)
 class Geometry:
-    """Which geometric groups a candidate frees (select_groups' fix/free) and its pruning threshold."""
+    """Which geometric groups a candidate frees (select_groups' fix/free) and its pruning factor."""
 
     label: str
     fix: tuple[str, ...] = ()
     free: tuple[str, ...] = ()
-    prune: float = 1e-6
+    prune: float = 1.0
 
 
 def candidate(g: Geometry, terms: Sequence[str], model_name: Callable[[Sequence[str]], str]) -> Candidate:
@@ -178,11 +188,12 @@ class Choice:
     scores: list[Score]
     why: str
     folds: int
+    repeats: int
     seed: int
 
 
 def choose_model(setup: Callable[[Candidate], Problem], geometries: Sequence[Geometry], terms: Sequence[str],
-                 model_name: Callable[[Sequence[str]], str], folds: int, seed: int,
+                 model_name: Callable[[Sequence[str]], str], folds: int, seed: int, repeats: int,
                  solver: Callable[[], Solver], reject_sigma: float, max_rounds: int,
                  nominal: Geometry | None = None, rich_geometry: int = 0,
                  progress: Callable[[str], None] | None = None) -> Choice:
@@ -193,7 +204,8 @@ def choose_model(setup: Callable[[Candidate], Problem], geometries: Sequence[Geo
     rich_problem = setup(rich)
     f, values = rich_fit(rich_problem, solver(), reject_sigma, max_rounds)
     keep = f.active
-    fold = pose_folds(global_poses(rich_problem.campaign)[1], folds, seed)
+    n_poses = global_poses(rich_problem.campaign)[1]
+    fold = [pose_folds(n_poses, folds, seed, r) for r in range(repeats)]
     scored: dict[str, Score] = {}
     seen: dict[tuple, Score] = {}  # (model, free set) -> its score: a pruning that drops nothing is not refitted
 
@@ -224,4 +236,4 @@ def choose_model(setup: Callable[[Candidate], Problem], geometries: Sequence[Geo
     for s in scores:
         s.chosen = False
     chosen, why = decide(scores)
-    return Choice(scores[chosen].candidate, scores, why, folds, seed)
+    return Choice(scores[chosen].candidate, scores, why, folds, repeats, seed)

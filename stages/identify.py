@@ -13,7 +13,7 @@ from calibcli.artifacts import write_yaml
 from calibcli.errors import CalibError
 from calibcli.estimation import Problem, fit
 from calibcli.gravity import cell_gravity_torques
-from calibcli.identifiability import DEFAULT_TOL, analyse, resolvable_pivot
+from calibcli.identifiability import analyse, resolvable_pivot
 from calibcli.kinds import Campaign
 from calibcli.kinds.rows import measured_campaign, row_sigma
 from calibcli.measurements import MeasurementSet, load_measurements
@@ -28,7 +28,7 @@ log = logging.getLogger(__name__)
 
 WEAK = {"m": 1e-3, "rad": 1e-3}  # a geometric estimate with a larger standard error is flagged
 AUTO = "auto"  # the error model chosen by cross-validation
-PRUNED = 1e-2  # rank threshold of the pruned full-geometry candidate (weak directions held at nominal)
+PRUNED = (3.0,)  # the pruned full-geometry candidates: a parameter's own effect must be this many times resolvable
 
 
 @dataclass(frozen=True)
@@ -43,8 +43,9 @@ class IdentifyOptions:
     tol: float = 1e-8
     reject_sigma: float = 5.0  # readings beyond this many robust sigmas are rejected; 0 = keep all
     max_rounds: int = 6
-    prune: float = DEFAULT_TOL  # rank threshold: parameters weaker than this are held at nominal
+    prune: float = 1.0  # a parameter is kept when its own effect is this many times the resolvable one (weaker: nominal)
     folds: int = 5  # cross-validation folds of the automatic model choice
+    repeats: int = 3  # ... dealt this many times (repeated K-fold)
     cv_seed: int = 0
     transfer_check: bool = True  # fixed points: hold the robot nominal when a fit does not carry over between points
 
@@ -144,7 +145,7 @@ def setup(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions, inputs: 
     model, theta, own = campaign.start(ctx.model, ctx.model.zero_theta(np.nan_to_num(ctx.nominal_markers())))
     params = list(model.parameters) + campaign.unknowns
     _, J0 = campaign.residuals(model, theta, own, campaign.all_readings())
-    rank = analyse(J0, params, candidates, opts.prune, min_pivot=resolvable_pivot(row_sigma(ctx, campaign)),
+    rank = analyse(J0, params, candidates, min_pivot=opts.prune * resolvable_pivot(row_sigma(ctx, campaign)),
                    input_scale=input_scales(ctx, data, inputs.of(terms), len(params)))
     return Problem(campaign, model, theta, own, params, candidates, rank)
 
@@ -163,7 +164,8 @@ def choose(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions, inputs:
     else:
         robot = tuple(PLACEMENTS.groups)
         nominal = Geometry("nominal", fix=robot)
-        geometries = [Geometry("full", prune=opts.prune), Geometry("full-pruned", prune=PRUNED),
+        geometries = [Geometry("full", prune=opts.prune),
+                      *(Geometry(f"full-pruned{f:g}x", prune=f * opts.prune) for f in PRUNED),
                       Geometry("offsets", free=("offsets",))]
     _solver(opts)  # a bad solver name fails before any work
 
@@ -171,9 +173,11 @@ def choose(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions, inputs:
         problem = setup(ctx, data, replace(opts, model=c.model, fix=c.fix, free=c.free, prune=c.prune), inputs)
         if opts.folds < 2 or opts.folds > len(data.poses):
             raise CalibError(f"--folds {opts.folds} must be between 2 and the {len(data.poses)} poses", data.path)
+        if opts.repeats < 1:
+            raise CalibError(f"--repeats must be at least 1, got {opts.repeats}", None, "--repeats")
         return problem
     return choose_model(make, geometries, inputs.applicable(), model_name, opts.folds,
-                        opts.cv_seed, lambda: _solver(opts), opts.reject_sigma, opts.max_rounds, nominal)
+                        opts.cv_seed, opts.repeats, lambda: _solver(opts), opts.reject_sigma, opts.max_rounds, nominal)
 
 
 def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> IdentifyResult:
@@ -202,9 +206,11 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
             "robot geometry and tool point held at nominal: a fit on one fixed point makes the others worse"}
     if choice is not None:
         result.doc["model_choice"] = {
-            "method": f"{choice.folds}-fold cross-validation over the calibration poses (seed {choice.seed}); "
+            "method": f"{choice.folds}-fold cross-validation over the calibration poses, {choice.repeats} dealings "
+                      f"(seed {choice.seed}); "
                       f"the simplest candidate within {WITHIN:g} standard errors and {100 * MARGIN:g} % of the best wins",
-            "folds": choice.folds, "seed": choice.seed, "chosen": choice.chosen.name, "why": choice.why,
+            "folds": choice.folds, "repeats": choice.repeats, "seed": choice.seed, "chosen": choice.chosen.name,
+            "why": choice.why,
             "candidates": [s.row() for s in choice.scores]}
     result.doc["timing"] = {"seconds": round(time.time() - t0, 4)}
     return result

@@ -30,10 +30,10 @@ def cell(tmp_path_factory):
     return folder / "cell.yaml"
 
 
-def campaign(cell, run, seed, noise, outliers=0.0, poses=15):
+def campaign(cell, run, seed, noise, outliers=0.0, poses=15, model="auto"):
     run_model(run, cell)
     run_measure(run, "sim-fixed", "calibration", {"seed": seed, "noise": noise, "outliers": outliers, "poses": poses})
-    return run_identify(run, IdentifyOptions())
+    return run_identify(run, IdentifyOptions(model=model))
 
 
 def estimates(res):
@@ -49,14 +49,14 @@ def test_identified_robot_within_twice_its_standard_errors(cell, tmp_path, seed)
     from calibcli.simulation import load_truth, save_truth
 
     run = tmp_path / "run"
-    first = campaign(cell, run, seed, noise=1e-4)
+    first = campaign(cell, run, seed, noise=1e-4, model="geometric")  # the same free set both times
     free = {p["name"] for p in first.doc["parameters"] if p["status"] == "estimated" and not p["name"].startswith("point.")}
     truth = load_truth(run)
     names = [p.name for p in load_context(run).model.parameters]
     truth.theta[[i for i, n in enumerate(names) if n not in free]] = 0.0
     save_truth(run, truth)
     run_measure(run, "sim-fixed", "calibration", {"seed": seed, "noise": 1e-4, "poses": 15})
-    res = run_identify(run, IdentifyOptions())
+    res = run_identify(run, IdentifyOptions(model="geometric"))
     est = estimates(res)
     assert {n for n in est if not n.startswith("point.")} == free and len(free) > 20
     assert not any(p["group"] == "base" and p["status"] == "estimated" for p in res.doc["parameters"])

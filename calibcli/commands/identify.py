@@ -30,6 +30,7 @@ def command(
     tol: float = typer.Option(1e-8, help="Stop when the cost's relative improvement is below this."),
     reject_sigma: float = typer.Option(5.0, help="Reject readings beyond this many robust sigmas (0: keep all)."),
     folds: int = typer.Option(5, help="Cross-validation folds over the poses (--model auto)."),
+    repeats: int = typer.Option(3, help="Times the poses are dealt into folds (--model auto)."),
     cv_seed: int = typer.Option(0, help="Seed of the folds (--model auto)."),
 ) -> None:
     """Identify the robot's parameters from the calibration measurements."""
@@ -39,7 +40,7 @@ def command(
     run = ensure_model(run, cell)
 
     res = run_identify(run, IdentifyOptions(solver, model, _groups(fix), _groups(free), max_iterations, tol,
-                                            reject_sigma, folds=folds, cv_seed=cv_seed))
+                                            reject_sigma, folds=folds, repeats=repeats, cv_seed=cv_seed))
     d = res.doc
     choice = d.get("model_choice")
     if choice:
