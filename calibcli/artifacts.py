@@ -19,6 +19,7 @@ import yaml
 
 from . import __version__
 from .errors import CalibError
+from .textfiles import load_yaml, read_text
 
 SCHEMA_VERSIONS = {
     "calib/model": 1, "calib/samples": 1, "calib/selection": 1, "calib/measurements": 1,
@@ -67,8 +68,8 @@ def input_sha256(role: str, path: str | Path) -> str:
     driver settings (`measure:`) are left out so adding bag topics does not outdate the model."""
     if role == "cell":
         try:
-            doc = load_yaml_text(Path(path).read_text(encoding="utf-8"))
-        except yaml.YAMLError:
+            doc = load_yaml(read_text(path, "cell file"), path, max_nodes=200_000)
+        except CalibError:  # unreadable now: hash the bytes, which then differ from the recorded hash
             doc = None
         if isinstance(doc, dict):
             kept = {k: v for k, v in doc.items() if k not in CELL_VOLATILE}
@@ -95,19 +96,36 @@ def _plain(obj: Any) -> Any:
     return obj
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def temp_beside(path: str | Path, suffix: str = ".tmp") -> Path:
+    """A new, uniquely named temp file next to `path` (same file system: os.replace is atomic), with
+    the mode a plain open() would give it (mkstemp's 0600 would hide reports from a web server)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    os.close(fd)
+    if os.name == "posix":
+        os.chmod(tmp, 0o666 & ~_umask())
+    return Path(tmp)
+
+
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write via a temp file in the same folder and rename: never a half-written file."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    tmp = temp_beside(path)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+        with open(tmp, "w", encoding="utf-8", newline="\n") as f:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
 
 
@@ -168,9 +186,9 @@ def read_yaml(path: str | Path, schema: str, rerun: str, check_inputs: bool = Tr
     if not path.is_file():
         raise CalibError(f"not found; run `{rerun}` first", path)
     try:
-        doc = load_yaml_text(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise CalibError(f"not valid YAML ({exc}); rerun `{rerun}`", path) from None
+        doc = load_yaml(read_text(path, "calib artifact"), path)
+    except CalibError as exc:
+        raise CalibError(f"{exc.detail}; rerun `{rerun}`", path, exc.where) from None
     if not isinstance(doc, dict):
         raise CalibError(f"not a calib artifact; rerun `{rerun}`", path)
     if check_inputs:
@@ -203,8 +221,8 @@ def split_csv_header(text: str, path: str | Path | None = None) -> tuple[dict[st
         i += 1
     body = lines[i:]
     try:
-        header = load_yaml_text("".join(head)) if head else {}
-    except yaml.YAMLError:
+        header = load_yaml("".join(head), path) if head else {}
+    except CalibError:
         raise CalibError(f"its '#' header (lines 1-{len(head)}) is not valid YAML; the file was edited "
                          "or cut: restore it or remake it", path) from None
     if not isinstance(header, dict):
@@ -219,7 +237,7 @@ def read_csv(path: str | Path, schema: str, rerun: str, check_inputs: bool = Tru
     path = Path(path)
     if not path.is_file():
         raise CalibError(f"not found; run `{rerun}` first", path)
-    header, body = split_csv_header(path.read_text(encoding="utf-8"), path)
+    header, body = split_csv_header(read_text(path, "calib artifact"), path)
     if check_inputs:
         check_header(path, header, schema, rerun)
     frame = pd.read_csv(io.StringIO(body)) if body.strip() else pd.DataFrame()

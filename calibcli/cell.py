@@ -2,17 +2,61 @@
 
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .dh import DhRow, dh_to_urdf
 from .errors import CalibError
 from .schemas import validate
 from .se3 import transform
+from .textfiles import load_yaml_file, read_text
+
+#: names calib writes into CSV columns, YAML keys, file and folder names: safe in every one of them
+NAME_PATTERN = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
+MAX_CELL_NODES = 200_000  # values a cell may hold (a cell is a few hundred; YAML alias bombs are refused)
+MAX_MARKER_OFFSET = 2.0  # [m] a marker further than this from tool_link is in millimetres, not metres
+MAX_PRISMATIC_TRAVEL = 10.0  # [m] a prismatic range beyond this is in millimetres
+MAX_REVOLUTE_RANGE = 4 * math.pi + 1e-6  # [rad] a revolute range beyond two turns is in degrees
+
+
+def check_name(name: Any, what: str, path: Path, where: str) -> str:
+    """A name used in files calib writes: letters, digits and _ . + - (not starting with '.')."""
+    text = str(name)
+    if not NAME_PATTERN.match(text):
+        raise CalibError(f"{what} name {text[:60]!r} may hold only letters, digits and _ . + - (and not start with "
+                         "'.'): calib writes it into CSV columns, YAML keys and file names", path, where)
+    return text
+
+
+def first_nonfinite(doc: Any, where: str = "") -> str | None:
+    """The dotted field of the first NaN or infinite number in a loaded YAML document, else None."""
+    stack: list[tuple[Any, str]] = [(doc, where)]
+    while stack:
+        obj, at = stack.pop()
+        if isinstance(obj, float) and not math.isfinite(obj):
+            return at or "(top level)"
+        if isinstance(obj, dict):
+            stack.extend((v, f"{at}.{k}" if at else str(k)) for k, v in reversed(list(obj.items())))
+        elif isinstance(obj, list):
+            stack.extend((v, f"{at}[{i}]") for i, v in reversed(list(enumerate(obj))))
+    return None
+
+
+def _check_range(lo: float | None, hi: float | None, jtype: str, path: Path, where: str) -> None:
+    """Joint range in SI units: lower <= upper, no degrees or millimetres."""
+    if lo is not None and hi is not None and lo > hi:
+        raise CalibError(f"lower {lo} > upper {hi}", path, where)
+    span = max(abs(v) for v in (lo, hi) if v is not None) if (lo is not None or hi is not None) else 0.0
+    if jtype == "prismatic" and span > MAX_PRISMATIC_TRAVEL:
+        raise CalibError(f"a prismatic limit of {span:g} m: give metres, not millimetres", path, where)
+    if jtype != "prismatic" and span > MAX_REVOLUTE_RANGE:
+        raise CalibError(f"a joint limit of {span:g} rad is more than two turns: give radians, not degrees",
+                         path, where)
 
 
 @dataclass(frozen=True)
@@ -85,7 +129,17 @@ def _obstacle(i: int, d: dict, base: Path, path: Path) -> Obstacle:
                     d.get("radius"), d.get("length"), file, scale)
 
 
-def _dh_urdf(dh: dict, name: str, base_link: str, tool_link: str) -> str:
+def _dh_urdf(dh: dict, name: str, base_link: str, tool_link: str, path: Path) -> str:
+    seen: dict[str, int] = {}
+    for i, r in enumerate(dh["rows"]):
+        where = f"field robot.dh.rows[{i}].joint"
+        joint = check_name(r["joint"], "joint", path, where)
+        if joint in seen or f"{joint}_link" in (base_link, tool_link):
+            other = f"rows[{seen[joint]}]" if joint in seen else "base_link/tool_link"
+            raise CalibError(f"joint '{joint}' is named twice (also {other}): a DH table is a chain, give "
+                             "each row its own joint name", path, where)
+        seen[joint] = i
+        _check_range(r["lower"], r["upper"], r.get("type", "revolute"), path, f"field robot.dh.rows[{i}]")
     rows = [
         DhRow(r["joint"], r.get("type", "revolute"), float(r["a"]), float(r["alpha"]), float(r["d"]),
               float(r["theta"]), float(r["lower"]), float(r["upper"]))
@@ -99,29 +153,30 @@ def load_cell(path: str | Path) -> Cell:
     path = Path(path).resolve()
     if not path.is_file():
         raise CalibError("cell file not found", path)
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark else None
-        raise CalibError(f"not valid YAML ({getattr(exc, 'problem', exc)})", path, where) from None
+    raw = load_yaml_file(path, "cell file", MAX_CELL_NODES)
     if not isinstance(raw, dict):
         raise CalibError("expected a mapping with at least 'robot' and 'markers'", path)
     robot = raw.get("robot")
     if isinstance(robot, dict) and ("urdf" in robot) == ("dh" in robot):
         raise CalibError("give exactly one of robot.urdf (a URDF file) or robot.dh (a DH table)", path, "field robot")
+    bad = first_nonfinite(raw)
+    if bad is not None:
+        raise CalibError("NaN or infinite number: every number of a cell must be finite", path, f"field {bad}")
     validate(raw, "cell", path)
     base = path.parent
     robot = raw["robot"]
     name = raw.get("name") or path.parent.name
+    check_name(name, "cell", path, "field name" if raw.get("name") else "(no name: the folder's name is used; give name: in the cell)")
+    for link in ("base_link", "tool_link"):
+        check_name(robot[link], "link", path, f"field robot.{link}")
     urdf_path = None
     if "urdf" in robot:
         urdf_path = (base / robot["urdf"]).resolve()
         if not urdf_path.is_file():
             raise CalibError(f"URDF {urdf_path} does not exist", path, "field robot.urdf")
-        urdf_text = urdf_path.read_text(encoding="utf-8")
+        urdf_text = read_text(urdf_path, "URDF")
     else:
-        urdf_text = _dh_urdf(robot["dh"], name, robot["base_link"], robot["tool_link"])
+        urdf_text = _dh_urdf(robot["dh"], name, robot["base_link"], robot["tool_link"], path)
     srdf = (base / robot["srdf"]).resolve() if "srdf" in robot else None
     if srdf is not None and not srdf.is_file():
         raise CalibError(f"SRDF {srdf} does not exist", path, "field robot.srdf")
@@ -136,16 +191,19 @@ def load_cell(path: str | Path) -> Cell:
         for jname, over in joints_raw.items():
             if over:
                 lo, hi = over.get("lower"), over.get("upper")
-                if lo is not None and hi is not None and lo > hi:
-                    raise CalibError(f"lower {lo} > upper {hi}", path, f"field joints.{jname}")
+                _check_range(lo, hi, "revolute", path, f"field joints.{jname}")
                 ranges[jname] = (lo, hi)
 
     markers: dict[str, np.ndarray | None] = {}
     for mname, value in raw["markers"].items():
+        check_name(mname, "marker", path, f"field markers.{mname}")
         markers[str(mname)] = None if value == "unknown" else np.asarray(value, dtype=float)
         if markers[str(mname)] is not None and not np.all(np.isfinite(markers[str(mname)])):
             raise CalibError("a marker position must be finite numbers [m]; write `unknown` to have it estimated",
                              path, f"field markers.{mname}")
+        if markers[str(mname)] is not None and np.abs(markers[str(mname)]).max() > MAX_MARKER_OFFSET:
+            raise CalibError(f"marker {np.abs(markers[str(mname)]).max():g} m from tool_link: give metres, not "
+                             "millimetres", path, f"field markers.{mname}")
     tool = raw.get("tool", {})
     tracker = raw.get("tracker", {})
     noise = float(tracker.get("noise", 1e-4))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import functools
 import logging
 import os
@@ -11,7 +12,7 @@ from typing import Any
 
 import typer
 
-from .errors import CalibError
+from .errors import CalibError, clip
 
 
 def stage_command(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -33,14 +34,55 @@ def stage_command(fn: Callable[..., Any]) -> Callable[..., Any]:
             raise typer.Exit(130) from None
         except (typer.Exit, typer.Abort):
             raise
+        except OSError as exc:
+            message = os_error_message(exc)
+            if message is None:
+                raise _internal(exc) from None
+            typer.echo(f"error: {message}", err=True)
+            raise typer.Exit(1) from None
+        except UnicodeError as exc:  # a text file read without textfiles.read_text
+            typer.echo(f"error: a file is not UTF-8 text ({exc}); save it as UTF-8", err=True)
+            raise typer.Exit(1) from None
         except Exception as exc:  # noqa: BLE001 - last resort: no tracebacks for users
-            if os.environ.get("CALIB_DEBUG"):
-                raise
-            typer.echo(f"internal error: {type(exc).__name__}: {exc} "
-                       "(a bug in calib; rerun with CALIB_DEBUG=1 for the traceback and report it)", err=True)
-            raise typer.Exit(3) from None
+            raise _internal(exc) from None
 
     return wrapper
+
+
+def _internal(exc: BaseException) -> BaseException:
+    """A real bug: exit code 3 with one line (the traceback with CALIB_DEBUG=1)."""
+    if os.environ.get("CALIB_DEBUG"):
+        return exc
+    text = clip(f"{type(exc).__name__}: {exc}")
+    typer.echo(f"internal error: {text} (a bug in calib; rerun with CALIB_DEBUG=1 for the traceback and report it)",
+               err=True)
+    return typer.Exit(3)
+
+
+#: what the user can do about an operating-system error, by errno
+OS_ERROR_HINTS = {
+    errno.EACCES: "make it writable (or readable) for you, or work in another folder",
+    errno.EPERM: "make it writable (or readable) for you, or work in another folder",
+    errno.EROFS: "the file system is read-only: work in a run folder on a writable disk",
+    errno.ENOSPC: "the disk is full: free space and rerun (artifacts already written are complete)",
+    errno.EDQUOT: "the disk quota is used up: free space and rerun (artifacts already written are complete)",
+    errno.EISDIR: "it is a folder: give a file name",
+    errno.ENOTDIR: "a part of this path is a file, not a folder: give a folder",
+    errno.EEXIST: "it exists and is not a folder: give a folder, or move the file away",
+    errno.ENOENT: "it does not exist: check the path",
+    errno.ENAMETOOLONG: "the name is too long: give a shorter path",
+    errno.EMFILE: "too many files are open: close other programs and rerun",
+    errno.EFBIG: "the file is too large for this file system",
+}
+
+
+def os_error_message(exc: OSError) -> str | None:
+    """One line naming the file and what to do, for an OSError the user can fix (None: a bug)."""
+    hint = OS_ERROR_HINTS.get(exc.errno) if exc.errno is not None else None
+    if hint is None:
+        return None
+    where = exc.filename if exc.filename is not None else "a file calib writes"
+    return f"{where}: {exc.strerror or exc}; {hint}"
 
 
 def print_table(title: str, columns: list[str], rows: list[list[Any]]) -> None:

@@ -16,6 +16,7 @@ import numpy as np
 
 from .artifacts import atomic_write_text, csv_header_text, make_header, split_csv_header
 from .errors import CalibError
+from .textfiles import read_text
 
 STATUSES = ("ok", "unreachable", "timeout", "tracker_lost", "too_noisy", "approach")
 DIRECTION_TOL = 1e-6  # [rad or m] a joint that moved less than this has no new approach side
@@ -172,7 +173,7 @@ def load_measurements(path: Path, joints: list[str], markers: list[str], rerun: 
     path = Path(path)
     if not path.is_file():
         raise CalibError(f"not found; run `{rerun}` first", path)
-    header, body = split_csv_header(path.read_text(encoding="utf-8"), path)
+    header, body = split_csv_header(read_text(path, "measurement file"), path)
     if header.get("schema") != "calib/measurements":
         raise CalibError(f"is not a calib measurement file (schema {header.get('schema')!r}); "
                          "import it with `calib measure RUN --driver csv --file F`", path)

@@ -24,16 +24,18 @@ def _pyplot():
 
 
 def _save(fig, path: Path) -> Path:
+    from .artifacts import temp_beside
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
+    tmp = temp_beside(path, ".tmp.png")  # unique: two runs at once do not write one temp file
     try:
         fig.savefig(tmp)
+        tmp.replace(path)
     finally:
         import matplotlib.pyplot as plt
 
         plt.close(fig)
-    tmp.replace(path)
+        tmp.unlink(missing_ok=True)
     return path
 
 

@@ -12,6 +12,7 @@ from .artifacts import check_header, input_path, read_yaml
 from .cell import Cell, load_cell
 from .errors import CalibError
 from .kinematics import KinematicModel, build_model
+from .textfiles import read_text
 from .urdf import Urdf, parse_urdf
 
 MODEL = "model.yaml"
@@ -81,7 +82,7 @@ def load_context(run: str | Path) -> RunContext:
     check_header(path, doc, "calib/model", rerun=f"calib model {run} --cell {os.path.relpath(cell_path)}")
     cell = load_cell(cell_path)
     urdf_path = input_path(path, doc, "urdf")
-    urdf = parse_urdf(urdf_path.read_text(encoding="utf-8"), str(urdf_path))
+    urdf = parse_urdf(read_text(urdf_path, "URDF"), str(urdf_path))
     model = cell_model(cell, urdf)
     names = [p["name"] for p in doc["parameters"]]
     if names != [p.name for p in model.parameters]:

@@ -10,6 +10,7 @@ import numpy as np
 
 from .errors import CalibError
 from .se3 import transform
+from .textfiles import read_text
 
 MOVABLE = ("revolute", "continuous", "prismatic")
 
@@ -59,7 +60,7 @@ class Urdf:
         by_child = {j.child: j for j in self.joints.values()}
         out: list[UrdfJoint] = []
         link = tool_link
-        while link != base_link:
+        while link != base_link and len(out) <= len(self.joints):  # parse_urdf refuses loops; bounded anyway
             if link not in by_child:
                 raise CalibError(
                     f"tool_link '{tool_link}' is not below base_link '{base_link}' in the tree of "
@@ -82,6 +83,31 @@ def _floats(text: str | None, n: int, default: tuple[float, ...], path: str, whe
     if len(values) != n or not np.all(np.isfinite(values)):
         raise CalibError(f"'{text}' is not {n} finite numbers", path, where)
     return np.array(values)
+
+
+def _check_tree(links: tuple[str, ...], joints: dict[str, UrdfJoint], path: str) -> None:
+    """A URDF is a tree: links named once, each link the child of at most one joint, no loop."""
+    seen: set[str] = set()
+    for link in links:
+        if link in seen:
+            raise CalibError("two <link> elements have this name; a URDF names each link once", path, f"link '{link}'")
+        seen.add(link)
+    parent_of: dict[str, str] = {}
+    for j in joints.values():
+        if j.child in parent_of:
+            raise CalibError(f"link '{j.child}' is already the child of joint '{parent_of[j.child]}': a URDF is a "
+                             "tree (closed loops are not supported); remove one of the two joints", path,
+                             f"joint '{j.name}'")
+        parent_of[j.child] = j.name
+    by_child = {j.child: j for j in joints.values()}
+    for start in by_child:
+        link, steps = start, 0
+        while link in by_child:
+            link = by_child[link].parent
+            steps += 1
+            if link == start or steps > len(joints):
+                raise CalibError("the joints from this link back to it form a loop: a URDF is a tree",
+                                 path, f"link '{start}'")
 
 
 def parse_urdf(text: str, path: str = "<urdf>") -> Urdf:
@@ -129,6 +155,8 @@ def parse_urdf(text: str, path: str = "<urdf>") -> Urdf:
             if norm < 1e-12:
                 raise CalibError("axis is zero", path, where)
             axis = axis / norm
+        if name in joints:
+            raise CalibError("two <joint> elements have this name; a URDF names each joint once", path, where)
         joints[name] = UrdfJoint(
             name, jtype, parent.get("link"), child.get("link"), transform(xyz, rpy), axis,
             float(lower), float(upper), float(effort), float(velocity),
@@ -137,6 +165,7 @@ def parse_urdf(text: str, path: str = "<urdf>") -> Urdf:
         for link in (j.parent, j.child):
             if link not in links:
                 raise CalibError(f"refers to link '{link}', which the URDF does not define", path, f"joint '{j.name}'")
+    _check_tree(links, joints, path)
     return Urdf(path=path, name=root.get("name", ""), links=links, joints=joints, text=text)
 
 
@@ -145,4 +174,4 @@ def load_urdf(path: str | Path) -> Urdf:
     p = Path(path)
     if not p.is_file():
         raise CalibError("URDF file not found; check robot.urdf in the cell", p)
-    return parse_urdf(p.read_text(encoding="utf-8"), str(p))
+    return parse_urdf(read_text(p, "URDF"), str(p))

@@ -335,9 +335,13 @@ def plot_samples(path: Path, ctx: RunContext, scene: CollisionScene, Q: np.ndarr
         lims = np.array([a.get_xlim3d(), a.get_ylim3d(), a.get_zlim3d()])
         a.set_box_aspect(lims[:, 1] - lims[:, 0])  # equal scale on every axis: the cell undistorted
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    from calibcli.artifacts import temp_beside
+
+    tmp = temp_beside(path, ".tmp.png")
+    try:
+        fig.savefig(tmp, dpi=110)
+        tmp.replace(path)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
     return path

@@ -118,7 +118,7 @@ BAD = [
     ("dh row lower > upper",
      edited(robot={"base_link": "b", "tool_link": "t", "dh": {"convention": "standard", "rows": [
          {"joint": "j1", "a": 0, "alpha": 0, "d": 0, "theta": 0, "lower": 1, "upper": -1}]}}),
-     "robot.urdf", ["joint 'j1'", "lower 1.0 > upper -1.0"]),
+     "cell.yaml", ["field robot.dh.rows[0]", "lower 1 > upper -1"]),
     ("obstacle negative size", edited(obstacles=[{"name": "table", "shape": "box", "size": [1, -0.5, 1]}]),
      "cell.yaml", ["field obstacles[0] (table)", "size must be positive"]),
     ("obstacle negative radius", edited(obstacles=[{"shape": "sphere", "radius": -0.1}]),

@@ -56,10 +56,14 @@ def _short_row(path: Path, width: int) -> tuple[int, int] | None:
 
     with open(path, newline="", encoding="utf-8") as f:
         reader = csv.reader(f)
-        next(reader, None)
-        for fields in reader:
-            if fields and len(fields) < width:
-                return reader.line_num, len(fields)
+        try:
+            next(reader, None)
+            for fields in reader:
+                if fields and len(fields) < width:
+                    return reader.line_num, len(fields)
+        except csv.Error as exc:  # e.g. a field over the csv module's size limit
+            raise CalibError(f"cannot be read as CSV ({exc}); a field this long is not a measurement",
+                             path, f"line {reader.line_num + 1}") from None
     return None
 
 
@@ -102,15 +106,12 @@ class CsvDriver(Driver):
         self.path = Path(options["file"])
         self.map: dict[str, Any] = {}
         if options.get("map"):
-            import yaml
+            from ..textfiles import load_yaml_file
 
             mp = Path(options["map"])
             if not mp.is_file():
                 raise CalibError("column map not found", mp)
-            try:
-                self.map = yaml.safe_load(mp.read_text(encoding="utf-8")) or {}
-            except yaml.YAMLError as exc:
-                raise CalibError(f"not valid YAML ({getattr(exc, 'problem', exc)})", mp) from None
+            self.map = load_yaml_file(mp, "column map", max_nodes=100_000) or {}
             check_map(self.map, mp)
             self.map_path = mp
 
