@@ -11,10 +11,11 @@ import io
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from .artifacts import atomic_write_text, csv_header_text, make_header, split_csv_header
+from .artifacts import atomic_write_text, csv_header_text, make_header, split_csv_header, temp_beside
 from .errors import CalibError
 from .textfiles import read_text
 
@@ -73,15 +74,28 @@ class MeasurementLog:
     done: dict[str, str] = field(default_factory=dict)  # pose id -> status of rows on disk
     last_q: np.ndarray | None = None
     last_dir: np.ndarray | None = None
+    sync: bool = True  # fsync every row (a live campaign); False: one fsync in close() (an import)
+    pending: Path | None = None  # a restarted campaign's new file, until its first row exists
+    _file: Any = field(default=None, repr=False)
 
     @classmethod
     def open(cls, path: Path, joints: list[str], markers: list[str], header: dict,
-             restart: bool = False) -> "MeasurementLog":
-        """Create the file (header + column names, atomically) or resume an existing one."""
-        log = cls(Path(path), list(joints), list(markers))
+             restart: bool = False, sync: bool = True) -> "MeasurementLog":
+        """Create the file (header + column names, atomically) or resume an existing one.
+
+        With restart, an existing file stays as it is until the first new row is written: the
+        new campaign grows in a temp file that replaces it then (a start that fails loses nothing).
+        """
+        log = cls(Path(path), list(joints), list(markers), sync=sync)
+        for stale in log.path.parent.glob(f".{log.path.name}.*.restart.tmp"):  # left by a killed restart
+            stale.unlink(missing_ok=True)
         if restart or not log.path.exists():
             text = csv_header_text(header) + ",".join(columns(joints, markers)) + "\n"
-            atomic_write_text(log.path, text)
+            if log.path.exists():
+                log.pending = temp_beside(log.path, ".restart.tmp")
+                atomic_write_text(log.pending, text)
+            else:
+                atomic_write_text(log.path, text)
             return log
         log._resume(header)
         return log
@@ -119,13 +133,31 @@ class MeasurementLog:
         cells = [r.pose, r.kind, r.status, f"{r.time:.6f}"] + [_fmt(v) for v in r.q]
         cells += [_fmt(v) for v in np.asarray(r.markers, float).ravel()]
         cells += [_fmt(v) for v in std] + [f"{int(v)}" for v in d] + [r.message.replace(",", ";").replace("\n", " ")]
-        with open(self.path, "a", encoding="utf-8", newline="\n") as f:
-            f.write(",".join(cells) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
+        target = self.pending or self.path
+        if self._file is None:
+            self._file = open(target, "a", encoding="utf-8", newline="\n")  # noqa: SIM115 - closed in close()
+        self._file.write(",".join(cells) + "\n")
+        self._file.flush()
+        if self.sync or self.pending is not None:
+            os.fsync(self._file.fileno())
+        if self.pending is not None:  # the restarted campaign has its first row: it replaces the old one
+            os.replace(self.pending, self.path)
+            self.pending = None
         self.done[r.pose] = r.status
         self.last_q = np.asarray(r.q, float)
         self.last_dir = d
+
+
+    def close(self) -> None:
+        """Flush the rows to disk; a restart that never got its first row leaves the old file as it was."""
+        if self._file is not None:
+            self._file.flush()
+            os.fsync(self._file.fileno())
+            self._file.close()
+            self._file = None
+        if self.pending is not None:
+            self.pending.unlink(missing_ok=True)
+            self.pending = None
 
 
 def measurement_header(path: Path, driver: str, set_name: str, inputs: dict[str, Path], meta: dict) -> dict:

@@ -12,12 +12,14 @@ from typing import Any
 
 import numpy as np
 
-from calibcli.artifacts import read_csv, sha256_file
+from calibcli.artifacts import read_csv, sha256_file, temp_beside
 from calibcli.drivers import PlannedPose, load_driver
 from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementLog, measurement_header
 from calibcli.progress import task
+from calibcli.reading_checks import check_reading
 from calibcli.run import MODEL, RunContext, load_context, measurement_path, selection_path
+from calibcli.runlock import writes_run
 
 log = logging.getLogger(__name__)
 
@@ -74,9 +76,14 @@ def _remaining(plan: list[PlannedPose], done: dict[str, str]) -> list[PlannedPos
     return out
 
 
+@writes_run("measure")
 def run_measure(run: Path, driver: str, set_name: str = "calibration", options: dict[str, Any] | None = None,
                 poses: int | None = None, seed: int = 0, restart: bool = False, retries: int = 1) -> MeasureResult:
-    """Measure a set of poses into RUN/measurements/<set>.csv (resuming an interrupted campaign)."""
+    """Measure a set of poses into RUN/measurements/<set>.csv (resuming an interrupted campaign).
+
+    Everything is checked before the file is touched; with restart the old campaign stays until
+    the first new row exists. Every reading passes reading_checks before it is stored.
+    """
     t0 = time.time()
     ctx = load_context(run)
     out = measurement_path(run, set_name)
@@ -102,12 +109,14 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
     drv.resume_from(mlog.last_q, mlog.last_dir)
     skipped = len(plan) - len(todo)
     measured = 0
+    source = drv.source()
     try:
         with task(f"measure {set_name} ({driver})", len(plan)) as advance:
             advance(skipped)
             for attempt in range(1 + max(0, retries)):
                 failed: list[PlannedPose] = []
                 for reading in drv.readings(todo):
+                    check_reading(ctx, reading, source)
                     mlog.append(reading)
                     if reading.kind == "measure":
                         measured += 1
@@ -119,6 +128,7 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
                     break
                 todo = failed
     finally:
+        mlog.close()
         drv.close()
     counts = Counter(s for p, s in mlog.done.items() if s != "approach")
     return MeasureResult(out, dict(counts), measured, skipped, time.time() - t0, driver)
@@ -128,21 +138,29 @@ def _import(ctx: RunContext, cls, set_name: str, options: dict, out: Path, t0: f
     """Importers read a whole file: the measurement file is replaced in one atomic step."""
     joints, markers = list(ctx.model.joint_names), list(ctx.model.marker_names)
     drv = cls(ctx, set_name, options)
-    tmp = out.with_name(f".{out.name}.import.tmp")
+    for stale in out.parent.glob(f".{out.name}*.import.tmp"):  # left by a killed import (the run is locked)
+        stale.unlink(missing_ok=True)
+    tmp = temp_beside(out, ".import.tmp")
+    mlog = None
     try:
         source = Path(options["file"]) if options.get("file") else None
         inputs = {"model": ctx.run / MODEL} | ({"source": source} if source and source.is_file() else {})
         header = measurement_header(out, cls.name, set_name, inputs,
                                     {"plan": {"source": "import"}, "joints": joints, "markers": markers} | drv.meta())
-        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True)
+        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True, sync=False)
         n = 0
+        where = drv.source()
         for reading in drv.readings([]):
+            check_reading(ctx, reading, where)
             mlog.append(reading)
             n += 1
         if n == 0:
             raise CalibError("holds no measurement rows", options.get("file") or out)
+        mlog.close()  # one fsync for the whole file
         os.replace(tmp, out)
     finally:
+        if mlog is not None:
+            mlog.close()
         tmp.unlink(missing_ok=True)
         drv.close()
     return MeasureResult(out, dict(Counter(mlog.done.values())), n, 0, time.time() - t0, cls.name)

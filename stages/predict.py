@@ -9,9 +9,9 @@ import numpy as np
 
 from calibcli.artifacts import write_csv
 from calibcli.calibrated import load_calibrated
-from calibcli.drivers.csvfile import check_joint_values
 from calibcli.errors import CalibError
 from calibcli.measurements import approach_directions
+from calibcli.reading_checks import check_joint_values
 from calibcli.run import IDENTIFIED, MODEL, PREDICTIONS, load_context
 
 

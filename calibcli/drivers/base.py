@@ -53,6 +53,10 @@ class Driver(ABC):
         """Settings recorded in the measurement file's header."""
         return {}
 
+    def source(self) -> str:
+        """Where the readings come from, as a refused reading's error names it."""
+        return f"--driver {self.name}"
+
     @abstractmethod
     def readings(self, plan: list[PlannedPose]) -> Iterator[Reading]:
         """Yield one Reading per pose of `plan` (poses already measured are left out of it)."""

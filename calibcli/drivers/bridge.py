@@ -15,6 +15,7 @@ import math
 import os
 import queue
 import shlex
+import signal
 import subprocess
 import sys
 import threading
@@ -32,6 +33,9 @@ from .base import Driver, PlannedPose
 log = logging.getLogger(__name__)
 
 PROTOCOL = 1
+POLL = 0.2  # [s] how often a pending call checks that the bridge still runs
+EXIT_GRACE = 0.5  # [s] answers a bridge that exited may still have in its pipe
+GROUP_GRACE = 2.0  # [s] between SIGTERM and SIGKILL to what is left of the bridge's process group
 DEFAULTS: dict[str, Any] = {"timeout": 30.0, "settle_timeout": 10.0, "max_std": 5e-4, "start_timeout": 60.0}
 STATUS_OF_ERROR = {"unreachable": "unreachable", "timeout": "timeout", "tracker_lost": "tracker_lost",
                    "too_noisy": "too_noisy"}
@@ -102,6 +106,7 @@ class BridgeProcess:
             rc = self.proc.wait(timeout=2.0)
         except subprocess.TimeoutExpired:
             rc = None
+        self._end_group()  # what it left running goes with it
         time.sleep(0.05)  # let the stderr pump catch the last lines
         tail = " | ".join(list(self.tail)[-3:])
         code = "closed its stdout" if rc is None else f"exited with code {rc}"
@@ -121,14 +126,21 @@ class BridgeProcess:
         except (BrokenPipeError, OSError, ValueError):
             raise self.crashed(op) from None
         deadline = time.monotonic() + wait
+        exited_at: float | None = None
         while True:
             left = deadline - time.monotonic()
             if left <= 0:
                 return None
             try:
-                line = self.lines.get(timeout=left)
+                line = self.lines.get(timeout=min(left, POLL))
             except queue.Empty:
-                return None
+                # a bridge that exited while a child of it holds its stdout open sends no EOF
+                if self.proc.poll() is None:
+                    continue
+                exited_at = exited_at or time.monotonic()
+                if time.monotonic() - exited_at < EXIT_GRACE:
+                    continue
+                raise self.crashed(op) from None
             if line is None:
                 raise self.crashed(op)
             if not line.strip():
@@ -159,36 +171,68 @@ class BridgeProcess:
         text = text if len(text) <= 200 else text[:200] + "..."
         return CalibError(f"the bridge `{self.shown}` answered {text!r} to {op}: {why}")
 
-    def close(self) -> None:
-        """Ask the bridge to shut down, then make sure it is gone."""
-        if self.proc.poll() is None:
-            try:
-                self.call("shutdown", 3.0)
-            except CalibError:
-                pass
-            try:
-                assert self.proc.stdin is not None
-                self.proc.stdin.close()
-            except OSError:
-                pass
-            try:
-                self.proc.wait(timeout=3.0)
-            except subprocess.TimeoutExpired:
-                self.proc.terminate()
-                try:
-                    self.proc.wait(timeout=2.0)
-                except subprocess.TimeoutExpired:
+    def _signal_group(self, sig: int) -> bool:
+        """Send sig to the bridge's process group (its own session); False when nothing is left in it."""
+        if os.name != "posix":
+            if sig == getattr(signal, "SIGKILL", None) or sig == signal.SIGTERM:
+                if self.proc.poll() is None:
                     self.proc.kill()
-                    self.proc.wait()
-        for t in self._threads:
-            t.join(timeout=1.0)
-        for f in (self.proc.stdout, self.proc.stderr):
-            try:
-                if f:
-                    f.close()
-            except OSError:
-                pass
-        self._close_log()
+            return self.proc.poll() is None
+        try:
+            os.killpg(self.proc.pid, sig)
+            return True
+        except (ProcessLookupError, PermissionError):
+            return False
+
+    def _end_group(self) -> None:
+        """End the bridge and every process it started: SIGTERM to the group, then SIGKILL.
+
+        The bridge runs in its own session, so its children share its process group even after
+        it exited; a child left holding stdout open would otherwise block calib for ever.
+        """
+        if not self._signal_group(signal.SIGTERM):
+            return
+        deadline = time.monotonic() + GROUP_GRACE
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None and not any(t.is_alive() for t in self._threads):
+                break  # the leader is gone and nobody holds the pipes any more
+            time.sleep(0.02)
+        self._signal_group(getattr(signal, "SIGKILL", signal.SIGTERM))
+        try:
+            self.proc.wait(timeout=2.0)
+        except subprocess.TimeoutExpired:
+            pass
+
+    def close(self) -> None:
+        """Ask the bridge to shut down, then make sure it and everything it started are gone."""
+        try:
+            if self.proc.poll() is None:
+                try:
+                    self.call("shutdown", 3.0)
+                except CalibError:
+                    pass
+                try:
+                    assert self.proc.stdin is not None
+                    self.proc.stdin.close()
+                except OSError:
+                    pass
+                try:
+                    self.proc.wait(timeout=3.0)
+                except subprocess.TimeoutExpired:
+                    pass
+        finally:
+            self._end_group()
+            for t in self._threads:
+                t.join(timeout=1.0)
+            # closing a pipe a pump thread still reads would block on the thread's lock: leave those
+            if not any(t.is_alive() for t in self._threads):
+                for f in (self.proc.stdout, self.proc.stderr):
+                    try:
+                        if f:
+                            f.close()
+                    except OSError:
+                        pass
+            self._close_log()
 
 
 def _number(v: Any) -> float | None:
@@ -210,10 +254,16 @@ class ExecDriver(Driver):
         cfg = (ctx.cell.raw.get("measure") or {}).get("exec") or {}
         if not isinstance(cfg, dict):
             raise CalibError("measure.exec must be a mapping of settings", ctx.cell.path, "field measure.exec")
-        self.command = options.get("command") or cfg.get("command")
+        # The command comes from the command line only: a cell can come from someone else, and its
+        # measure: section is outside the staleness hash, so a program named there never runs by itself.
+        self.command = options.get("command")
+        if not self.command and cfg.get("command"):
+            raise CalibError("names a bridge command, which calib does not run from a cell file (it may come from "
+                             f"someone else); read it, then give it yourself: --command {shlex.quote(str(cfg['command']))}",
+                             ctx.cell.path, "field measure.exec.command")
         if not self.command:
-            raise CalibError('--driver exec needs --command "CMD" (or measure.exec.command in cell.yaml): '
-                             "the bridge process that moves the robot and reads the tracker")
+            raise CalibError('--driver exec needs --command "CMD": the bridge process that moves the robot and '
+                             "reads the tracker")
         self.settings: dict[str, float] = {}
         for key, default in DEFAULTS.items():
             value = options.get(key) if options.get(key) is not None else cfg.get(key, default)
@@ -260,6 +310,10 @@ class ExecDriver(Driver):
             raise CalibError(f"the bridge `{self.proc.shown}` refused hello: {a.get('error')} {a.get('message', '')}")
         self.hello = {k: v for k, v in a.items() if k not in ("id", "ok")}
         return self.proc
+
+    def source(self) -> str:
+        shown = self.proc.shown if self.proc is not None else " ".join(self.argv())
+        return f"the bridge `{shown}` (check its units: radians, metres)"
 
     def meta(self) -> dict[str, Any]:
         """Command, time-outs and what the bridge said about itself."""

@@ -20,35 +20,10 @@ import numpy as np
 
 from ..errors import CalibError
 from ..measurements import Reading
+from ..reading_checks import check_joint_values, check_marker_values
 from .base import Driver, PlannedPose
 
-LIMIT_TOL_ABS = 1e-3  # [rad or m] values this far past a limit are accepted (real data sits on limits)
-LIMIT_TOL_REL = 0.005  # ... or this fraction of the joint range, whichever is larger
-
-
-def check_joint_values(Q: np.ndarray, ctx, path: Path, rows: list[str], columns: list[str]) -> None:
-    """Refuse values past the limits (beyond a small tolerance) or that look like degrees."""
-    m = ctx.model
-    for j in range(m.n_joints):
-        if not m.is_bounded(j):  # a continuous joint may read any angle
-            continue
-        lo, hi = m.lower[j], m.upper[j]
-        tol = max(LIMIT_TOL_ABS, LIMIT_TOL_REL * (hi - lo))
-        bad = np.flatnonzero((Q[:, j] < lo - tol) | (Q[:, j] > hi + tol))
-        if len(bad) == 0:
-            continue
-        i = bad[0]
-        v = Q[i, j]
-        units = 2 * len(bad) > len(Q)  # other units: most of the column is out of range, not a few values
-        if units and m.joint_types[j] == "revolute" and np.all(np.abs(Q[:, j]) <= 360.0) and \
-                np.all((np.radians(Q[:, j]) >= lo - tol) & (np.radians(Q[:, j]) <= hi + tol)):
-            hint = "it looks like degrees: give radians"
-        elif units and m.joint_types[j] == "prismatic" and np.all(Q[:, j] / 1000.0 <= hi + tol):
-            hint = "it looks like millimetres: give metres"
-        else:
-            hint = f"outside the joint range [{lo:.6g}, {hi:.6g}]; check the column or the cell's joint range"
-        raise CalibError(f"value {v:.6g}: {hint}", path, f"row {rows[i]}, column {columns[j]}")
-
+__all__ = ["CsvDriver", "check_joint_values", "check_map"]
 
 def _short_row(path: Path, width: int) -> tuple[int, int] | None:
     """(line number, field count) of the first non-blank row with fewer fields than the header."""
@@ -117,6 +92,9 @@ class CsvDriver(Driver):
 
     def meta(self) -> dict[str, Any]:
         return {"source": self.path.name, "map": self.map}
+
+    def source(self) -> str:
+        return str(self.path)
 
     def _column(self, frame, wanted: list[str], what: str) -> str:
         for c in wanted:
@@ -189,20 +167,12 @@ class CsvDriver(Driver):
         length_scale = float((self.map.get("scale") or {}).get("length", 1.0))
         P = np.stack([np.stack([numbers(c, True, "give the coordinate in metres, or leave it blank when the marker "
                                         "was not seen") for c in cols], axis=1) for cols in mcols], axis=1) * length_scale
-        partial = np.isnan(P).any(axis=2) & ~np.isnan(P).all(axis=2)
-        if partial.any():
-            i, k = np.argwhere(partial)[0]
-            col = next(c for c, v in zip(mcols[k], P[i, k]) if np.isnan(v))
-            raise CalibError(f"marker {m.marker_names[k]} has some coordinates blank; leave all three blank "
-                             "when it was not seen", self.path, f"row {row_names[i]}, column {col}")
+        check_marker_values(P, list(m.marker_names), self.path, row_names, mcols)
         lost = np.isnan(P[..., 0]).all(axis=1)
         if lost.any():
             i = int(np.argmax(lost))
             raise CalibError("no marker was seen in this row; remove the row or fill in the markers",
                              self.path, f"row {row_names[i]}")
-        if np.nanmax(np.abs(P)) > 50.0:
-            raise CalibError(f"marker coordinates up to {np.nanmax(np.abs(P)):.4g}: give metres (or set "
-                             "scale.length in the map)", self.path)
         std = None
         spec = self.map.get("std")
         if spec:

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import CalibError
 from ..measurements import Reading, approach_directions
 from ..simulation import TruthSettings, truth_for_run
 from .base import Driver, PlannedPose
@@ -34,6 +35,14 @@ class SimDriver(Driver):
         self.dropouts = float(o.get("dropouts", 0.0))
         self.outliers = float(o.get("outliers", 0.0))
         self.delay = float(o.get("delay", 0.0))
+        for key, value, top in (("noise", self.noise, 0.01), ("dropouts", self.dropouts, 1.0),
+                                ("outliers", self.outliers, 1.0), ("delay", self.delay, 3600.0),
+                                ("compliance", self.settings.compliance, 1.0), ("backlash", self.settings.backlash, 0.1),
+                                ("placement_error", self.settings.placement_translation, 0.1),
+                                ("rotation_error", self.settings.placement_rotation, 0.5),
+                                ("marker_error", self.settings.marker, 0.1)):
+            if not 0.0 <= value <= top:  # also refuses NaN
+                raise CalibError(f"--{key.replace('_', '-')} {value:g} is outside [0, {top:g}] (SI units: m, rad, s)")
         self.truth = truth_for_run(ctx, self.settings)
         self.prev_q: np.ndarray | None = None
         self.prev_dir: np.ndarray | None = None
