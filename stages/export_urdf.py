@@ -9,10 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
-from calibcli.artifacts import atomic_write_text, input_path, sha256_file, write_yaml
+from calibcli.artifacts import atomic_write_text, input_path, read_yaml, sha256_file, write_yaml
 from calibcli.calibrated import CalibratedRobot, load_calibrated
 from calibcli.errors import CalibError
-from calibcli.run import CALIBRATED_URDF, CORRECTIONS, IDENTIFIED, MODEL, RunContext, load_context
+from calibcli.outputs import check_output
+from calibcli.plausibility import check_exportable
+from calibcli.run import CALIBRATED_URDF, CORRECTIONS, IDENTIFIED, MODEL, VERIFICATION, RunContext, load_context
+from calibcli.runlock import writes_run
 from calibcli.se3 import exp6, inverse, matrix_to_rpy
 
 TRACKER_LINK = "tracker"
@@ -121,11 +124,20 @@ def corrections(robot: CalibratedRobot) -> dict:
             "joints": rows, "note": note}
 
 
-def run_export(run: Path, out: Path | None = None, tracker_root: bool = True) -> ExportResult:
-    """Write RUN/calibrated.urdf (or `out`) and RUN/corrections.yaml."""
+@writes_run("export-urdf")
+def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, force: bool = False) -> ExportResult:
+    """Write RUN/calibrated.urdf (or `out`) and RUN/corrections.yaml.
+
+    A model identify or verify flagged as physically implausible is refused unless `force`.
+    """
     ctx = load_context(run)
     robot = load_calibrated(ctx)
-    urdf_path = out or run / CALIBRATED_URDF
+    if not force:
+        verification = run / VERIFICATION
+        check_exportable(run, read_yaml(run / IDENTIFIED, "calib/identified", f"calib identify {run}"),
+                         read_yaml(verification, "calib/verification", f"calib verify {run}", check_inputs=False)
+                         if verification.is_file() else None)
+    urdf_path = check_output(out, run, run / CALIBRATED_URDF) if out else run / CALIBRATED_URDF
     atomic_write_text(urdf_path, calibrated_urdf(robot, tracker_root))
     doc = corrections(robot) | {"urdf": {"path": os.path.relpath(urdf_path, run), "sha256": sha256_file(urdf_path),
                                          "source": os.path.relpath(input_path(run / MODEL, ctx.doc, "urdf"), run)}}

@@ -14,8 +14,10 @@ from calibcli.errors import CalibError
 from calibcli.identifiability import analyse
 from calibcli.measurements import MeasurementSet, load_measurements
 from calibcli.parameters import select_groups
+from calibcli.plausibility import fail_if, fit_problems, record
 from calibcli.registration import CHI3_MEDIAN, register
 from calibcli.run import IDENTIFIED, MODEL, RunContext, load_context, measurement_path
+from calibcli.runlock import writes_run
 from calibcli.se3 import exp6, matrix_to_rpy
 from calibcli.solvers import make_solver
 
@@ -212,6 +214,7 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
     return IdentifyResult(ctx.run / IDENTIFIED, doc, theta, T_final, free)
 
 
+@writes_run("identify")
 def run_identify(run: Path, opts: IdentifyOptions = IdentifyOptions()) -> IdentifyResult:
     """Read RUN's model and calibration measurements, identify, write RUN/identified.yaml."""
     ctx = load_context(run)
@@ -219,5 +222,8 @@ def run_identify(run: Path, opts: IdentifyOptions = IdentifyOptions()) -> Identi
     data = load_measurements(mpath, list(ctx.model.joint_names), list(ctx.model.marker_names),
                              rerun=f"calib measure {run}")
     result = identify(ctx, data, opts)
+    problems = fit_problems(result.doc, ctx.cell.tracker_noise)
+    result.doc["plausibility"] = record(problems)
     write_yaml(result.path, "calib/identified", result.doc, {"model": run / MODEL, "measurements": mpath})
+    fail_if(problems, result.path, "the fit")  # written (to look at), then exit 1
     return result

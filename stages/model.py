@@ -15,7 +15,8 @@ from calibcli.errors import CalibError
 from calibcli.identifiability import DEFAULT_TOL, Identifiability, analyse, random_configurations
 from calibcli.kinematics import KinematicModel
 from calibcli.pinocchio_q import configuration_map
-from calibcli.run import MODEL, ROBOT_URDF, cell_model
+from calibcli.run import MEASUREMENTS, MODEL, ROBOT_URDF, cell_model
+from calibcli.runlock import writes_run
 from calibcli.urdf import Urdf, parse_urdf
 
 log = logging.getLogger(__name__)
@@ -61,9 +62,32 @@ def check_against_pinocchio(urdf: Urdf, model: KinematicModel, cell: Cell, Q: np
                              "(unsupported joint type or mimic joint on the chain?)", urdf.path)
 
 
+def _refuse_other_cell(run: Path, cell_path: Path) -> None:
+    """CalibError when RUN holds measurements made with a model of another cell file."""
+    from calibcli.artifacts import input_path, read_yaml
+
+    path = Path(run) / MODEL
+    measured = sorted((Path(run) / MEASUREMENTS).glob("*.csv")) if path.is_file() else []
+    if not measured:
+        return
+    try:
+        recorded = input_path(path, read_yaml(path, "calib/model", "calib model", check_inputs=False), "cell")
+    except (CalibError, KeyError, TypeError):
+        return  # not a model artifact: nothing it could be switched from
+    if recorded != Path(cell_path).resolve():
+        raise CalibError(f"was measured with cell {recorded} ({measured[0].name}); building it from "
+                         f"{Path(cell_path).resolve()} would mix the two: give another run folder, or move "
+                         f"{Path(run) / MEASUREMENTS} away first", run)
+
+
+@writes_run("model")
 def run_model(run: Path, cell_path: Path, seed: int = 0, configurations: int = 60,
               tol: float = DEFAULT_TOL) -> ModelResult:
-    """Build the calibration model of a cell and write RUN/model.yaml."""
+    """Build the calibration model of a cell and write RUN/model.yaml.
+
+    A run measured with another cell is refused: its measurements would silently be reused.
+    """
+    _refuse_other_cell(run, cell_path)
     cell = load_cell(cell_path)
     if cell.urdf_path is not None:
         urdf_file = cell.urdf_path

@@ -11,6 +11,7 @@ from calibcli.artifacts import write_csv
 from calibcli.calibrated import load_calibrated
 from calibcli.errors import CalibError
 from calibcli.measurements import approach_directions
+from calibcli.outputs import check_output
 from calibcli.reading_checks import check_joint_values
 from calibcli.run import IDENTIFIED, MODEL, PREDICTIONS, load_context
 
@@ -74,7 +75,7 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
     quats = np.array([_quaternion(t[:3, :3]) for t in T]) if len(T) else np.zeros((0, 4))
     for c, name in enumerate(("qw", "qx", "qy", "qz")):
         out_frame[f"tool_{name}"] = quats[:, c]
-    path = out or run / PREDICTIONS
+    path = check_output(out, run, run / PREDICTIONS) if out else run / PREDICTIONS
     write_csv(path, "calib/predictions", out_frame,
               {"model": run / MODEL, "identified": run / IDENTIFIED, "joints": joints_file},
               {"frame": "tracker", "tool_link": ctx.cell.tool_link})

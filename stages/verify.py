@@ -12,6 +12,7 @@ from calibcli.artifacts import write_yaml
 from calibcli.calibrated import CalibratedRobot, load_calibrated
 from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementSet, load_measurements
+from calibcli.plausibility import fail_if, record, verification_problems
 from calibcli.plots import plot_errors
 from calibcli.registration import register
 from calibcli.run import (
@@ -24,6 +25,7 @@ from calibcli.run import (
     measurement_path,
     report_path,
 )
+from calibcli.runlock import writes_run
 from calibcli.se3 import inverse
 
 
@@ -76,6 +78,7 @@ def evaluate(ctx: RunContext, cal: CalibratedRobot, data: MeasurementSet, reregi
             "per_marker": per_marker, "per_pose": per_pose}
 
 
+@writes_run("verify")
 def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> VerifyResult:
     """Compare nominal and calibrated predictions with the verification measurements."""
     t0 = time.perf_counter()
@@ -93,6 +96,9 @@ def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> Verify
     if png is not None:
         doc["plot"] = str(png.relative_to(run))
     doc["timing"] = {"seconds": round(time.perf_counter() - t0, 4)}
+    problems = verification_problems(doc)
+    doc["plausibility"] = record(problems)
     path = write_yaml(run / VERIFICATION, "calib/verification", doc,
                       {"model": run / MODEL, "identified": run / IDENTIFIED, "measurements": vpath})
+    fail_if(problems, path, "the verification")
     return VerifyResult(path, doc, png)

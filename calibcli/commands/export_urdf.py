@@ -19,6 +19,8 @@ def command(
     tracker_root: bool = typer.Option(True, "--tracker-root/--robot-root", help="Root the URDF at the tracker "
                                       "(predictions in the tracker frame), or keep the robot's own root with "
                                       "the tracker as a child link (for simulators and MoveIt)."),
+    force: bool = typer.Option(False, "--force", help="Export even a model identify or verify flagged as "
+                               "physically implausible."),
 ) -> None:
     """Write the calibrated URDF (any URDF consumer loads it) and corrections.yaml."""
     from stages.export_urdf import run_export
@@ -26,7 +28,7 @@ def command(
 
     run = ensure_model(run, cell)
 
-    res = run_export(run, out, tracker_root)
+    res = run_export(run, out, tracker_root, force)
     rows = []
     for j in res.doc["joints"]:
         d = j["delta"]
