@@ -8,7 +8,7 @@ CALIB  := $(BIN)/calib
 STAMP  := $(VENV)/.installed-stamp
 DEMO   := runs/demo-ur10e
 
-.PHONY: install demo test bench clean regression-update all-runs
+.PHONY: install demo test bench clean regression-update all-runs unsafe-names
 
 install: $(STAMP)
 
@@ -74,8 +74,10 @@ $(RUNS)/%/measurements/calibration.csv: $(RUNS)/%/model.yaml $(if $(DATA),$(DATA
 $(RUNS)/%/measurements/verification.csv: $(RUNS)/%/model.yaml $(if $(VDATA),$(VDATA),$(RUNS)/%/selection-verification.csv)
 	$(if $(VDATA),$(CALIB) measure $(RUNS)/$* --driver csv --set verification --file $(VDATA) $(MAPARG),$(CALIB) measure $(RUNS)/$* --driver sim --set verification --restart $(SIM_ARGS))
 
+# ARGS_FILE's options reach calib through xargs, which splits (and unquotes) them without a
+# shell: a data folder never executes anything (`; touch x` is an argument calib refuses).
 $(RUNS)/%/identified.yaml: $(RUNS)/%/measurements/calibration.csv $(ARGS_FILE)
-	$(CALIB) identify $(RUNS)/$* $(IDENTIFY_ARGS)
+	$(if $(ARGS_FILE),xargs $(CALIB) identify $(RUNS)/$* $(IDENTIFY_ARGS) < $(ARGS_FILE),$(CALIB) identify $(RUNS)/$* $(IDENTIFY_ARGS))
 
 $(RUNS)/%/verification.yaml: $(RUNS)/%/identified.yaml $(RUNS)/%/measurements/verification.csv
 	$(CALIB) verify $(RUNS)/$*
@@ -85,15 +87,21 @@ $(RUNS)/%/calibrated.urdf: $(RUNS)/%/identified.yaml $(RUNS)/%/verification.yaml
 
 .SECONDARY:  # keep the intermediate artifacts
 
-all-runs: $(addprefix batch-,$(RUN_NAMES))
+# Cell folder names go into command lines: refuse any with a character a shell would read.
+SHELL_CHARS := ; & | < > ( ) $$ ` ' " \ * ? [ ] { } ! ~ \#
+UNSAFE_NAMES := $(strip $(foreach n,$(RUN_NAMES),$(if $(strip $(foreach c,$(SHELL_CHARS),$(findstring $(c),$(n)))),$(n))))
+
+all-runs: $(if $(UNSAFE_NAMES),unsafe-names,$(addprefix batch-,$(RUN_NAMES)))
+
+unsafe-names:
+	$(error cell folders $(UNSAFE_NAMES) in $(CELLS_DIR) have characters a shell reads; rename them (letters, digits, _ . + -))
 
 batch-%: | $(STAMP)
 	$(MAKE) --no-print-directory $(RUNS)/$*/calibrated.urdf CELL=$(CELLS_DIR)/$*/cell.yaml \
 	  $(if $(wildcard $(CELLS_DIR)/$*/calibration.csv),DATA=$(CELLS_DIR)/$*/calibration.csv) \
 	  $(if $(wildcard $(CELLS_DIR)/$*/verification.csv),VDATA=$(CELLS_DIR)/$*/verification.csv) \
 	  $(if $(wildcard $(CELLS_DIR)/$*/map.yaml),MAP=$(CELLS_DIR)/$*/map.yaml) \
-	  $(if $(wildcard $(CELLS_DIR)/$*/identify.args),ARGS_FILE=$(CELLS_DIR)/$*/identify.args \
-	    IDENTIFY_ARGS="$(shell cat $(CELLS_DIR)/$*/identify.args)")
+	  $(if $(wildcard $(CELLS_DIR)/$*/identify.args),ARGS_FILE=$(CELLS_DIR)/$*/identify.args)
 
 clean:
 	rm -rf runs .pytest_cache

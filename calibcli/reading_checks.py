@@ -20,15 +20,17 @@ LIMIT_TOL_REL = 0.005  # ... or this fraction of the joint range, whichever is l
 MAX_MARKER_COORDINATE = 50.0  # [m] tracker-frame coordinates beyond this are millimetres, not metres
 
 
-def check_joint_values(Q: np.ndarray, ctx, path: str | Path, rows: Sequence[str], columns: Sequence[str]) -> None:
+def check_joint_values(Q: np.ndarray, ctx, path: str | Path, rows: Sequence[str], columns: Sequence[str],
+                       row_label: str = "row") -> None:
     """Refuse joint values that are not finite, past the limits (beyond a small tolerance) or that look
-    like degrees / millimetres. Q is (N, joints); rows and columns name the error's place."""
+    like degrees / millimetres (told from a whole column). Q is (N, joints); rows and columns name the
+    error's place."""
     m = ctx.model
     Q = np.asarray(Q, float)
     if not np.all(np.isfinite(Q)):
         i, j = np.argwhere(~np.isfinite(Q))[0]
         raise CalibError(f"value {Q[i, j]}: every joint value must be a finite number", path,
-                         f"row {rows[i]}, column {columns[j]}")
+                         f"{row_label} {rows[i]}, column {columns[j]}")
     for j in range(m.n_joints):
         if not m.is_bounded(j):  # a continuous joint may read any angle
             continue
@@ -39,7 +41,8 @@ def check_joint_values(Q: np.ndarray, ctx, path: str | Path, rows: Sequence[str]
             continue
         i = bad[0]
         v = Q[i, j]
-        units = 2 * len(bad) > len(Q)  # other units: most of the column is out of range, not a few values
+        # other units: most of a column is out of range, not a few values (one reading cannot tell)
+        units = len(Q) > 1 and 2 * len(bad) > len(Q)
         if units and m.joint_types[j] == "revolute" and np.all(np.abs(Q[:, j]) <= 360.0) and \
                 np.all((np.radians(Q[:, j]) >= lo - tol) & (np.radians(Q[:, j]) <= hi + tol)):
             hint = "it looks like degrees: give radians"
@@ -47,11 +50,11 @@ def check_joint_values(Q: np.ndarray, ctx, path: str | Path, rows: Sequence[str]
             hint = "it looks like millimetres: give metres"
         else:
             hint = f"outside the joint range [{lo:.6g}, {hi:.6g}]; check the column or the cell's joint range"
-        raise CalibError(f"value {v:.6g}: {hint}", path, f"row {rows[i]}, column {columns[j]}")
+        raise CalibError(f"value {v:.6g}: {hint}", path, f"{row_label} {rows[i]}, column {columns[j]}")
 
 
 def check_marker_values(P: np.ndarray, markers: Sequence[str], path: str | Path, rows: Sequence[str],
-                        columns: Sequence[Sequence[str]] | None = None) -> None:
+                        columns: Sequence[Sequence[str]] | None = None, row_label: str = "row") -> None:
     """Refuse marker coordinates that are infinite, partly blank (NaN = not seen, all three or none)
     or beyond MAX_MARKER_COORDINATE (millimetres). P is (N, markers, 3)."""
     P = np.asarray(P, float)
@@ -62,27 +65,30 @@ def check_marker_values(P: np.ndarray, markers: Sequence[str], path: str | Path,
         i, k = np.argwhere(partial)[0]
         col = cols[k][int(np.argmax(blank[i, k]))]
         raise CalibError(f"marker {markers[k]} has some coordinates blank; leave all three blank when it was "
-                         "not seen", path, f"row {rows[i]}, column {col}")
+                         "not seen", path, f"{row_label} {rows[i]}, column {col}")
     if np.isinf(P).any():
         i, k, c = np.argwhere(np.isinf(P))[0]
-        raise CalibError(f"marker {markers[k]} coordinate is infinite", path, f"row {rows[i]}, column {cols[k][c]}")
+        raise CalibError(f"marker {markers[k]} coordinate is infinite", path,
+                         f"{row_label} {rows[i]}, column {cols[k][c]}")
     big = np.abs(np.nan_to_num(P)) > MAX_MARKER_COORDINATE
     if big.any():
         i, k, c = np.argwhere(big)[0]
         raise CalibError(f"marker coordinate {P[i, k, c]:.6g} is beyond {MAX_MARKER_COORDINATE:g} m from the tracker: "
-                         "give metres (or, importing a file, set scale.length in the column map)", path, f"row {rows[i]}, column {cols[k][c]}")
+                         "give metres (or, importing a file, set scale.length in the column map)", path,
+                         f"{row_label} {rows[i]}, column {cols[k][c]}")
 
 
 def check_reading(ctx, reading, source: str) -> None:
     """Apply the checks to one reading (what `calib measure` stores); `source` names where it came from."""
     q = np.asarray(reading.q, float)[None, :]
-    row = [f"pose {reading.pose}"]
+    row = [str(reading.pose)]
     if reading.status not in ("unreachable", "timeout", "tracker_lost", "too_noisy") or np.isfinite(q).all():
-        check_joint_values(q, ctx, source, row, [f"q_{j}" for j in ctx.model.joint_names])
-    check_marker_values(np.asarray(reading.markers, float)[None], list(ctx.model.marker_names), source, row)
+        check_joint_values(q, ctx, source, row, [f"q_{j}" for j in ctx.model.joint_names], row_label="pose")
+    check_marker_values(np.asarray(reading.markers, float)[None], list(ctx.model.marker_names), source, row,
+                        row_label="pose")
     if reading.std is not None:
         std = np.asarray(reading.std, float)
         if (np.isinf(std) | (std < 0)).any() or (np.nan_to_num(std) > 1.0).any():
             k = int(np.argmax(np.isinf(std) | (std < 0) | (np.nan_to_num(std) > 1.0)))
             raise CalibError(f"marker spread {std[k]:g} is not a spread in metres (0 to 1 m)", source,
-                             f"{row[0]}, column {ctx.model.marker_names[k]}_std")
+                             f"pose {row[0]}, column {ctx.model.marker_names[k]}_std")

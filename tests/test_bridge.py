@@ -141,3 +141,130 @@ def test_driver_plugin_through_entry_point(tmp_path: Path, monkeypatch: pytest.M
     assert {"mydevice", "sim", "csv", "rosbag", "exec"} <= set(available_drivers())
     assert load_driver("mydevice").__name__ == "MyDevice"
     assert load_driver("exec").__name__ == "ExecDriver" and load_driver("rosbag").__name__ == "RosbagDriver"
+
+
+# --- issue 15: hangs, unchecked readings, commands from a cell, restarts -------------------------
+
+def _alive(needle: str) -> list[int]:
+    """Pids of processes whose command line contains `needle`."""
+    out = []
+    for proc in Path("/proc").iterdir():
+        if proc.name.isdigit():
+            try:
+                cmd = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode("utf-8", "replace")
+            except OSError:
+                continue
+            if needle in cmd and "pytest" not in cmd:
+                out.append(int(proc.name))
+    return out
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="process groups")
+def test_a_child_holding_stdout_neither_hangs_calib_nor_survives(run: Path) -> None:
+    """issue 15: the bridge crashed, a child kept its stdout open: close() hung, the child was orphaned."""
+    import time
+
+    t0 = time.monotonic()
+    cmd = "sh -c 'sleep 307 & exec {python} -m calibcli.bridges.sim_bridge {run} --faults c003=crash'"
+    with pytest.raises(CalibError, match="exited with code 3 during move_to"):
+        measure(run, cmd)
+    assert time.monotonic() - t0 < 30
+    deadline = time.monotonic() + 5
+    while _alive("sleep 307") and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _alive("sleep 307") == []
+    assert list(rows(run / "measurements" / "calibration.csv")["pose"]) == ["c001", "c002"]
+
+
+def test_the_bridge_group_is_ended_after_a_normal_campaign_too(run: Path) -> None:
+    import time
+
+    measure(run, "sh -c 'sleep 308 & exec {python} -m calibcli.bridges.sim_bridge {run}'", poses=2)
+    deadline = time.monotonic() + 5
+    while _alive("sleep 308") and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _alive("sleep 308") == []
+
+
+WRONG_UNITS = """
+    import json, sys
+    joints = {"j1": float(sys.argv[1]), "j2": 0.2, "j3": float(sys.argv[2]), "j4": 0.1}
+    for line in sys.stdin:
+        r = json.loads(line)
+        a = {"id": r["id"], "ok": True}
+        if r["op"] == "read_joints":
+            a["q"] = joints
+        if r["op"] == "read_markers":
+            a["markers"] = {"m1": [float(sys.argv[3]), 200.0, 800.0]}
+        print(json.dumps(a), flush=True)
+        if r["op"] == "shutdown":
+            break
+"""
+
+
+@pytest.mark.parametrize("args, want", [
+    ("5.7 0.05 1.5", r"pose c001, column q_j1: value 5.7: outside the joint range \[-2, 2\]"),
+    ("0.1 50 1.5", r"pose c001, column q_j3: value 50: .*joint range"),
+    ("0.1 0.05 1500", r"pose c001, column m1_x: marker coordinate 1500 is beyond 50 m .* give metres"),
+])
+def test_exec_readings_pass_the_same_checks_as_an_import(run: Path, tmp_path: Path, args: str, want: str) -> None:
+    """issue 15: markers at 1500 "m" and joints outside their limits were stored as ok rows."""
+    bridge = tmp_path / "units.py"
+    bridge.write_text(textwrap.dedent(WRONG_UNITS), encoding="utf-8")
+    with pytest.raises(CalibError, match=want) as err:
+        measure(run, f"{sys.executable} {bridge} {args}", poses=3)
+    assert "the bridge" in str(err.value) and "check its units" in str(err.value)
+    assert len(rows(run / "measurements" / "calibration.csv")) == 0  # nothing stored
+
+
+def test_a_command_in_the_cell_is_not_run(tmp_path: Path) -> None:
+    """issue 15: a cell from someone else could run a program through measure.exec.command."""
+    from stages.measure import run_measure
+    from stages.model import run_model
+
+    marker = tmp_path / "RAN"
+    (tmp_path / "robot.urdf").write_text(SMALL_ARM_URDF, encoding="utf-8")
+    cell = write_cell(tmp_path, dict(SMALL_ARM_CELL) | {"measure": {"exec": {"command": f"touch {marker}"}}})
+    run_model(tmp_path / "run", cell, configurations=10)
+    with pytest.raises(CalibError, match=r"field measure.exec.command: .*give it yourself: --command 'touch "):
+        run_measure(tmp_path / "run", "exec", poses=2)
+    assert not marker.exists()
+
+
+def test_restart_keeps_the_old_campaign_until_a_new_row_exists(run: Path) -> None:
+    """issue 15: --restart emptied the file, then the bridge failed at hello / an option was refused."""
+    from stages.measure import run_measure
+
+    measure(run, BRIDGE, poses=6)
+    path = run / "measurements" / "calibration.csv"
+    before = path.read_bytes()
+    refuses = f"{sys.executable} -c \"import sys; sys.stdin.readline(); print('{{\\\"id\\\": 1, \\\"ok\\\": false}}')\""
+    with pytest.raises(CalibError, match="refused hello"):
+        measure(run, refuses, poses=6, restart=True)
+    assert path.read_bytes() == before
+    for bad in ({"noise": -1.0}, {"delay": -1.0}, {"dropouts": 2.0}):
+        with pytest.raises(CalibError, match="is outside"):
+            run_measure(run, "sim", options=bad, poses=6, restart=True)
+        assert path.read_bytes() == before
+    assert not list(path.parent.glob(".*.tmp"))
+    with pytest.raises(CalibError, match="exited with code 3"):
+        measure(run, BRIDGE + " --faults c002=crash", poses=6, restart=True)
+    assert list(rows(path)["pose"]) == ["c001"]  # the new campaign replaced the old with its first row
+
+
+def test_a_second_writer_is_refused_naming_the_first(run: Path) -> None:
+    """issue 15: two `calib measure` at once interleaved 175 rows for 90 poses."""
+    import subprocess
+
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time\nfrom calibcli.runlock import run_lock\n"
+                               f"with run_lock({str(run)!r}, 'measure'):\n    print('held', flush=True)\n"
+                               "    sys.stdin.readline()"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(CalibError, match=rf"another calib is writing this run folder \(pid {holder.pid}, "
+                                             r"`calib measure`"):
+            measure(run, BRIDGE, poses=2)
+        assert not (run / "measurements" / "calibration.csv").exists()
+    finally:
+        holder.communicate("\n", timeout=10)
+    assert measure(run, BRIDGE, poses=2).counts == {"ok": 2}  # released with its process

@@ -136,6 +136,30 @@ BAD = [
     ("tracker noise in mm", edited(tracker={"noise": 0.1}), "cell.yaml", ["field tracker.noise", "millimetres"]),
     ("tracker noise negative", edited(tracker={"noise": -1e-4}), "cell.yaml", ["field tracker.noise"]),
     ("malformed urdf xml", edited(robot__urdf="bad.urdf"), "bad.urdf", ["not valid XML", "robot.urdf"]),
+    # issue 15: the cell takes the CSV importer's unit and finiteness checks, and safe names
+    ("gravity NaN", edited(gravity=[0.0, 0.0, float("nan")]), "cell.yaml", ["field gravity[2]", "NaN"]),
+    ("tracker pose NaN", edited(tracker={"pose": {"xyz": [float("nan"), 0, 0]}}), "cell.yaml",
+     ["field tracker.pose.xyz[0]", "finite"]),
+    ("tool com NaN", edited(tool={"mass": 1.0, "com": [0, 0, float("nan")]}), "cell.yaml", ["field tool.com[2]"]),
+    ("joint range NaN", edited(joints={"j1": {"lower": float("nan")}}), "cell.yaml", ["field joints.j1.lower"]),
+    ("marker in millimetres", edited(markers={"m1": [50.0, 0.0, 20.0]}), "cell.yaml",
+     ["field markers.m1", "millimetres"]),
+    ("joint range in degrees", edited(joints={"j1": {"lower": -170.0, "upper": 170.0}}), "cell.yaml",
+     ["field joints.j1", "degrees"]),
+    ("dh range in degrees", edited(robot={"base_link": "b", "tool_link": "t", "dh": {"convention": "standard", "rows": [
+        {"joint": "j1", "a": 0, "alpha": 0, "d": 0, "theta": 0, "lower": -180, "upper": 180}]}}),
+     "cell.yaml", ["field robot.dh.rows[0]", "degrees"]),
+    ("marker name with a comma", edited(markers={"m,3": [0.05, 0.0, 0.02]}), "cell.yaml",
+     ["field markers.m,3", "marker name"]),
+    ("name ..", edited(name=".."), "cell.yaml", ["field name", "cell name"]),
+    ("dh rows with one joint name twice", edited(robot={"base_link": "b", "tool_link": "t", "dh": {
+        "convention": "standard", "rows": [
+            {"joint": "j1", "a": 0.1, "alpha": 0, "d": 0.2, "theta": 0, "lower": -1, "upper": 1},
+            {"joint": "j1", "a": 0.1, "alpha": 0, "d": 0.2, "theta": 0, "lower": -1, "upper": 1}]}}),
+     "cell.yaml", ["field robot.dh.rows[1].joint", "named twice"]),
+    ("markers given twice", "robot: {urdf: robot.urdf, base_link: base_link, tool_link: tool}\n"
+     "markers:\n  m1: [0.05, 0.0, 0.02]\nmarkers:\n  m2: [0.0, 0.05, 0.03]\n", "cell.yaml",
+     ["line 4", "key 'markers' is given twice"]),
 ]
 
 
@@ -172,3 +196,59 @@ def test_relative_paths_resolve_next_to_the_cell(tmp_path, small_urdf, monkeypat
     cell = load_cell("a/cell.yaml")
     assert cell.path == path and cell.urdf_path == small_urdf
     assert cell.name == "a"
+
+
+def alias_bomb(levels: int = 9, width: int = 10) -> str:
+    """YAML whose last alias expands to width**levels strings (10**9 here) in a few hundred bytes."""
+    lines = ["a0: &a0 [" + ", ".join(['"xxxxxxxx"'] * width) + "]"]
+    for i in range(1, levels):
+        lines.append(f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * width) + "]")
+    return "\n".join(lines) + "\n"
+
+
+def test_a_yaml_alias_bomb_is_refused_quickly_with_a_short_message(tmp_path, small_urdf):
+    """issue 15: the bomb referenced by measure.exec.command made the schema error expand it (5.5 GB)."""
+    import time
+
+    text = yaml_dump_cell() + "bombs:\n" + "".join("  " + ln + "\n" for ln in alias_bomb().splitlines())
+    text += "measure:\n  exec:\n    command: *a8\n"
+    path = write_cell(tmp_path, text=text)
+    t0 = time.monotonic()
+    with pytest.raises(CalibError) as err:
+        load_cell(path)
+    assert time.monotonic() - t0 < 10
+    message = str(err.value)
+    assert "aliases" in message and len(message) < 2000 and "\n" not in message
+
+
+def test_schema_errors_quote_at_most_a_bounded_text(tmp_path, small_urdf):
+    doc = edited(measure={"exec": {"command": ["x" * 100] * 2000}}, bogus="y" * 100_000)
+    with pytest.raises(CalibError) as err:
+        load_cell(write_cell(tmp_path, doc))
+    assert len(str(err.value)) < 2000
+
+
+def yaml_dump_cell() -> str:
+    import yaml
+
+    return yaml.safe_dump(SMALL_ARM_CELL, sort_keys=False)
+
+
+def test_non_utf8_cell_and_urdf_name_the_file_and_line(tmp_path, small_urdf):
+    path = write_cell(tmp_path)
+    path.write_bytes(path.read_bytes() + b"# caf\xe9\n")
+    with pytest.raises(CalibError, match=r"cell.yaml: line \d+: byte 0xe9 .* is not UTF-8"):
+        load_cell(path)
+    write_cell(tmp_path)
+    small_urdf.write_bytes(SMALL_ARM_URDF.encode().replace(b"toy", b"t\xf6y"))
+    with pytest.raises(CalibError, match=r"robot.urdf: line 2: byte 0xf6"):
+        load_cell(path)
+
+
+def test_the_default_name_must_be_safe_too(tmp_path):
+    folder = tmp_path / "my cell, v2"
+    (folder).mkdir()
+    (folder / "robot.urdf").write_text(SMALL_ARM_URDF, encoding="utf-8")
+    with pytest.raises(CalibError, match="give name: in the cell"):
+        load_cell(write_cell(folder))
+    assert load_cell(write_cell(folder, edited(name="my-cell_v2"))).name == "my-cell_v2"

@@ -71,5 +71,25 @@ def test_all_runs_visits_every_cell_with_its_own_data_and_options(tmp_path):
     for name in ("line1-ur10e", "line2-ur10e", "lab-ur10e"):
         assert f"model {tmp_path}/runs/{name} --cell {cells}/{name}/cell.yaml" in text
     assert f"--driver csv --file {cells}/line1-ur10e/calibration.csv" in text
-    assert f"identify {tmp_path}/runs/lab-ur10e --model geometric+compliance" in text
+    assert f"xargs {CALIB} identify {tmp_path}/runs/lab-ur10e  < {cells}/lab-ur10e/identify.args" in text
     assert any(line.rstrip().endswith(f"identify {tmp_path}/runs/line2-ur10e") for line in lines)
+
+
+def test_a_data_folder_never_executes_anything(tmp_path):
+    """identify.args reaches calib as arguments (xargs, no shell); unsafe folder names are refused."""
+    cells = tmp_path / "cells"
+    small_cell(cells / "ur")
+    pwned = tmp_path / "PWNED"
+    (cells / "ur" / "identify.args").write_text(f"--solver svd; touch {pwned} #\n")
+    lines = make(tmp_path, "all-runs", f"CELLS_DIR={cells}", dry=True)
+    identify = next(line for line in lines if " identify " in line)
+    res = subprocess.run(identify, shell=True, capture_output=True, text=True, timeout=120)  # as make runs it
+    assert res.returncode != 0 and not pwned.exists(), res.stderr
+    assert "touch" in res.stderr  # calib saw `touch` as an argument it refuses
+
+    evil = cells / "x;touch PWNED2"
+    small_cell(evil)
+    res = subprocess.run(["make", "--no-print-directory", "-C", str(ROOT), f"CALIB={CALIB}", f"CELLS_DIR={cells}",
+                          f"RUNS={tmp_path / 'runs'}", "all-runs", "-n"], capture_output=True, text=True, timeout=60)
+    assert res.returncode != 0 and "have characters a shell reads" in res.stderr
+    assert not (ROOT / "PWNED2").exists()

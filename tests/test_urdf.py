@@ -88,3 +88,30 @@ def test_tiago_chain(tiago_urdf):
     movable = [j.name for j in chain if j.movable]
     assert movable == ["torso_lift_joint"] + [f"arm_{i}_joint" for i in range(1, 8)]
     assert u.joints["torso_lift_joint"].type == "prismatic"
+
+
+UR10E_URDF = __import__("pathlib").Path(__file__).resolve().parents[1] / "example_cell" / "ur10e" / "ur10e.urdf"
+
+
+def test_a_joint_closing_a_loop_is_refused(tmp_path):
+    """issue 15: an extra fixed joint wrist_3_link -> wrist_2_link made the chain walk grow without limit."""
+    text = UR10E_URDF.read_text(encoding="utf-8").replace("</robot>", """
+  <joint name="loop_joint" type="fixed">
+    <parent link="wrist_3_link"/><child link="wrist_2_link"/>
+  </joint>
+</robot>""")
+    with pytest.raises(CalibError, match="joint 'loop_joint'.*a URDF is a tree"):
+        parse_urdf(text, "ur10e.urdf")
+
+
+def test_a_cycle_of_joints_and_names_given_twice_are_refused():
+    loop = """<robot name="r"><link name="a"/><link name="b"/>
+      <joint name="ab" type="fixed"><parent link="a"/><child link="b"/></joint>
+      <joint name="ba" type="fixed"><parent link="b"/><child link="a"/></joint></robot>"""
+    with pytest.raises(CalibError, match="form a loop"):
+        parse_urdf(loop)
+    twice = SMALL_ARM_URDF.replace('<joint name="j2"', '<joint name="j1"')
+    with pytest.raises(CalibError, match="joint 'j1'.*two <joint> elements"):
+        parse_urdf(twice)
+    with pytest.raises(CalibError, match="link 'link1'.*two <link>"):
+        parse_urdf(SMALL_ARM_URDF.replace('<link name="link2"/>', '<link name="link2"/><link name="link1"/>'))
