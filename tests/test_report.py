@@ -15,21 +15,18 @@ from pathlib import Path
 import pytest
 from core_fixtures import UR10E_CELL, cell_variant, cli, identify, make_model, measure_sim
 
-# a marker name full of HTML: it must reach the page escaped, never as markup
+# a marker name full of HTML: refused by the cell (names are safe for every file calib writes)
 ODD = "<i>m7</i>&'x"
 
 
 @pytest.fixture(scope="module")
 def full_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """UR10e with an oddly named marker: calibration set with glitches, verification set, identified,
-    verified, reported."""
+    """UR10e: calibration set with glitches, verification set, identified, verified, reported."""
     from stages.report import run_report
     from stages.verify import run_verify
 
     root = tmp_path_factory.mktemp("report")
-    markers = dict(__import__("yaml").safe_load(UR10E_CELL.read_text(encoding="utf-8"))["markers"])
-    markers[ODD] = markers.pop("m7")
-    cell = cell_variant(root / "cell", markers=markers)
+    cell = cell_variant(root / "cell")
     run = root / "run"
     make_model(run, cell)
     measure_sim(run, "calibration", 60, outliers=0.03)
@@ -108,10 +105,14 @@ def test_every_image_is_a_png_next_to_the_page(full_run: Path) -> None:
         assert w > 300 and h > 200, src
 
 
-def test_marker_names_are_escaped(full_run: Path) -> None:
-    text = page(full_run)
-    assert ODD not in text and "<i>m7" not in text
-    assert html.escape(ODD, quote=True) in text
+def test_marker_names_with_markup_never_reach_the_page(tmp_path: Path) -> None:
+    from calibcli.cell import load_cell
+    from calibcli.errors import CalibError
+
+    markers = dict(__import__("yaml").safe_load(UR10E_CELL.read_text(encoding="utf-8"))["markers"])
+    markers[ODD] = markers.pop("m7")
+    with pytest.raises(CalibError, match="marker name"):
+        load_cell(cell_variant(tmp_path / "cell", markers=markers))
 
 
 def test_missing_optional_artifacts_give_notes(full_run: Path, tmp_path: Path) -> None:
