@@ -8,6 +8,7 @@ Columns: pose, kind (measure|approach), status, time, q_<joint>..., <marker>_x/_
 from __future__ import annotations
 
 import io
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -61,7 +62,10 @@ def columns(joints: list[str], markers: list[str]) -> list[str]:
 
 
 def _fmt(v: float) -> str:
-    return "" if v is None or not np.isfinite(v) else f"{v:.10g}"
+    if v is None:
+        return ""
+    f = float(v)
+    return f"{f:.10g}" if math.isfinite(f) else ""
 
 
 @dataclass

@@ -78,17 +78,33 @@ def check_marker_values(P: np.ndarray, markers: Sequence[str], path: str | Path,
                          f"{row_label} {rows[i]}, column {cols[k][c]}")
 
 
-def check_reading(ctx, reading, source: str) -> None:
-    """Apply the checks to one reading (what `calib measure` stores); `source` names where it came from."""
-    q = np.asarray(reading.q, float)[None, :]
-    row = [str(reading.pose)]
-    if reading.status not in ("unreachable", "timeout", "tracker_lost", "too_noisy") or np.isfinite(q).all():
-        check_joint_values(q, ctx, source, row, [f"q_{j}" for j in ctx.model.joint_names], row_label="pose")
-    check_marker_values(np.asarray(reading.markers, float)[None], list(ctx.model.marker_names), source, row,
+def check_readings(ctx, readings: Sequence, source: str) -> None:
+    """Apply the checks to readings (what `calib measure` stores); `source` names where they came from.
+
+    Joint values of failed poses may be unknown (NaN); every other value must pass."""
+    if not readings:
+        return
+    failed = ("unreachable", "timeout", "tracker_lost", "too_noisy")
+    poses = [str(r.pose) for r in readings]
+    Q = np.array([np.asarray(r.q, float) for r in readings])
+    known = np.array([r.status not in failed or bool(np.isfinite(r.q).all()) for r in readings])
+    if known.any():
+        check_joint_values(Q[known], ctx, source, [p for p, k in zip(poses, known) if k],
+                           [f"q_{j}" for j in ctx.model.joint_names], row_label="pose")
+    markers = list(ctx.model.marker_names)
+    check_marker_values(np.array([np.asarray(r.markers, float) for r in readings]), markers, source, poses,
                         row_label="pose")
-    if reading.std is not None:
-        std = np.asarray(reading.std, float)
-        if (np.isinf(std) | (std < 0)).any() or (np.nan_to_num(std) > 1.0).any():
-            k = int(np.argmax(np.isinf(std) | (std < 0) | (np.nan_to_num(std) > 1.0)))
+    for r in readings:
+        if r.std is None:
+            continue
+        std = np.asarray(r.std, float)
+        bad = np.isinf(std) | (std < 0) | (np.nan_to_num(std) > 1.0)
+        if bad.any():
+            k = int(np.argmax(bad))
             raise CalibError(f"marker spread {std[k]:g} is not a spread in metres (0 to 1 m)", source,
-                             f"pose {row[0]}, column {ctx.model.marker_names[k]}_std")
+                             f"pose {r.pose}, column {markers[k]}_std")
+
+
+def check_reading(ctx, reading, source: str) -> None:
+    """check_readings for one reading (a campaign stores each as it comes)."""
+    check_readings(ctx, [reading], source)

@@ -102,6 +102,9 @@ def identify(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions) -> Id
         candidates = candidate_parameters(ctx, campaign, opts)
     except ValueError as exc:
         raise CalibError(str(exc)) from None
+    if not candidates:
+        given = " ".join(f"--{k} {','.join(v)}" for k, v in (("fix", opts.fix), ("free", opts.free)) if v)
+        raise CalibError(f"{given or 'the model'} leaves no parameter to estimate: fix fewer groups")
     _check_data(ctx, data, campaign, len(candidates))
 
     # initial guess: registered base, nominal robot, unknown markers estimated

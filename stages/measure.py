@@ -17,7 +17,7 @@ from calibcli.drivers import PlannedPose, load_driver
 from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementLog, measurement_header
 from calibcli.progress import task
-from calibcli.reading_checks import check_reading
+from calibcli.reading_checks import check_reading, check_readings
 from calibcli.run import MODEL, RunContext, load_context, measurement_path, selection_path
 from calibcli.runlock import writes_run
 
@@ -148,12 +148,11 @@ def _import(ctx: RunContext, cls, set_name: str, options: dict, out: Path, t0: f
         header = measurement_header(out, cls.name, set_name, inputs,
                                     {"plan": {"source": "import"}, "joints": joints, "markers": markers} | drv.meta())
         mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True, sync=False)
-        n = 0
-        where = drv.source()
-        for reading in drv.readings([]):
-            check_reading(ctx, reading, where)
+        readings = list(drv.readings([]))  # an importer holds its whole file anyway: check it at once
+        check_readings(ctx, readings, drv.source())
+        for reading in readings:
             mlog.append(reading)
-            n += 1
+        n = len(readings)
         if n == 0:
             raise CalibError("holds no measurement rows", options.get("file") or out)
         mlog.close()  # one fsync for the whole file

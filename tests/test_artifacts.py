@@ -213,3 +213,22 @@ def test_stage_durations_do_not_change_the_hash(tmp_path, inputs):
     assert sha256_file(a) == sha256_file(b)
     c = write_yaml(tmp_path / "c.yaml", "calib/identified", {"x": 2, "timing": {"seconds": 0.25}}, inputs)
     assert sha256_file(c) != sha256_file(a)
+
+
+def test_artifacts_respect_the_umask(tmp_path):
+    """issue 15: every artifact was 0600 whatever the umask (report/index.html could not be served)."""
+    import stat
+
+    from calibcli.artifacts import atomic_write_text, temp_beside
+
+    old = os.umask(0o022)
+    try:
+        atomic_write_text(tmp_path / "index.html", "<html></html>")
+        assert stat.S_IMODE((tmp_path / "index.html").stat().st_mode) == 0o644
+        os.umask(0o077)
+        atomic_write_text(tmp_path / "private.yaml", "a: 1\n")
+        assert stat.S_IMODE((tmp_path / "private.yaml").stat().st_mode) == 0o600
+    finally:
+        os.umask(old)
+    a, b = temp_beside(tmp_path / "verification.png", ".tmp.png"), temp_beside(tmp_path / "verification.png", ".tmp.png")
+    assert a != b and a.parent == tmp_path  # two verify runs never share a temp name

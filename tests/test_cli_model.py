@@ -7,7 +7,7 @@ import json
 import jsonschema
 import pytest
 import yaml
-from conftest import SMALL_ARM_URDF, example_cell, write_cell
+from conftest import SMALL_ARM_CELL, SMALL_ARM_URDF, example_cell, write_cell
 from test_cell import BAD
 from typer.testing import CliRunner
 
@@ -234,3 +234,18 @@ def test_later_stages_take_the_cell_instead_of_a_run(runner, tmp_path, small_cel
                                                     f"urdf: {load_cell(small_cell).urdf_path}"))
     result = runner.invoke(app, ["identify", str(run), "--cell", str(other)])
     assert result.exit_code == 1 and "belongs to cell" in result.stderr
+
+
+def test_a_measured_run_is_not_switched_to_another_cell(runner, tmp_path, small_cell):
+    """issue 15: `calib model RUN --cell OTHER` silently reused the old measurements (956 mm RMS)."""
+    from stages.measure import run_measure
+
+    run = tmp_path / "run"
+    ok(run_model(runner, run, small_cell))
+    run_measure(run, "sim", poses=5)
+    other = write_cell(tmp_path / "other", SMALL_ARM_CELL | {"robot": SMALL_ARM_CELL["robot"] | {"urdf": "../robot.urdf"}})
+    before = (run / "model.yaml").read_bytes()
+    res = run_model(runner, run, other)
+    assert res.exit_code == 1 and "was measured with cell" in res.output and "another run folder" in res.output
+    assert (run / "model.yaml").read_bytes() == before
+    ok(run_model(runner, run, small_cell))  # the same cell rebuilds

@@ -305,3 +305,41 @@ def test_partly_blank_marker_in_a_measurement_file_is_refused(tmp_path, source):
     msg = err_text(r).strip()
     assert len(msg.splitlines()) == 1 and "calibration.csv" in msg and "column m1_y" in msg, msg
     assert not (run / "identified.yaml").exists()
+
+
+def test_a_killed_import_leaves_the_old_file_and_its_temp_is_cleaned(source, tmp_path):
+    """issue 15: SIGKILL during a large import left .calibration.csv.import.tmp; one fsync per row."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    frame = frame_of(source)
+    big = pd.concat([frame] * 700, ignore_index=True)  # 21 000 rows
+    big["pose"] = [f"r{i}" for i in range(len(big))]
+    data = tmp_path / "big.csv"
+    big.to_csv(data, index=False, float_format="%.10g")
+    run = make_model(tmp_path / "run", UR10E_CELL)
+    calib = os.path.join(os.path.dirname(sys.executable), "calib")
+    proc = subprocess.Popen([calib, "measure", str(run), "--driver", "csv", "--file", str(data)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    folder = run / "measurements"
+    deadline = time.monotonic() + 120
+    while not list(folder.glob(".*.import.tmp")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    assert proc.poll() is None, "the import ended before its temp file was seen"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert list(folder.glob(".*.import.tmp")) and not (folder / "calibration.csv").exists()
+
+    synced = []
+    real = os.fsync
+    os.fsync = lambda fd: (synced.append(fd), real(fd))[1]
+    try:
+        r = cli("measure", run, "--driver", "csv", "--file", data)
+    finally:
+        os.fsync = real
+    assert r.exit_code == 0, err_text(r)
+    assert not list(folder.glob(".*tmp")) and len(measurement_csv(run)[1]) == len(big)
+    assert len(synced) <= 3, f"{len(synced)} fsyncs for one import"
