@@ -24,13 +24,15 @@ from .header import (
     read_yaml,
     sha256_file,
     split_csv_header,
+    temp_beside,
     write_csv,
     write_yaml,
 )
 
 __all__ = ["CELL_VOLATILE", "SCHEMA_VERSIONS", "VOLATILE_LINES", "atomic_write_text", "check_header", "check_schema",
            "csv_header_text", "dump_yaml", "input_path", "input_sha256", "load_yaml_text", "make_header",
-           "parse_csv_body", "read_csv", "read_yaml", "sha256_file", "split_csv_header", "write_csv", "write_yaml"]
+           "parse_csv_body", "read_csv", "read_yaml", "sha256_file", "split_csv_header", "temp_beside", "write_csv",
+           "write_yaml"]
 
 
 def artifact_types() -> dict[str, type]:

@@ -27,6 +27,7 @@ class Identified(Artifact):
     rejected_readings: list[dict[str, Any]]
     timing: dict[str, float]
     theta: list[float]
+    plausibility: dict[str, Any] | None = None  # ok, problems (calibcli/plausibility.py)
 
     def summary_rows(self) -> list[tuple[str, str]]:
         s, d, r = self.solver, self.data, self.residuals

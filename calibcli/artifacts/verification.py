@@ -25,6 +25,7 @@ class Verification(Artifact):
     per_marker: dict[str, dict[str, dict[str, float]]]
     per_pose: list[dict[str, Any]]  # pose, nominal [m per marker, None = not seen], calibrated
     plot: str | None = None  # the figure, relative to RUN
+    plausibility: dict[str, Any] | None = None  # ok, problems (calibcli/plausibility.py)
     timing: dict[str, float]
 
     def summary_rows(self) -> list[tuple[str, str]]:
