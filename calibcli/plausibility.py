@@ -25,13 +25,14 @@ WORSE_MARGIN = 5e-4  # [m] ... and 0.5 mm worse than nominal, beyond noise
 def fit_problems(doc: dict[str, Any], tracker_noise: float) -> list[str]:
     """What makes an identified.yaml body physically absurd (empty: plausible)."""
     problems = []
-    rms = float(doc["residuals"]["rms"])
+    rms = (doc.get("residuals") or {}).get("rms")
+    rms = float("nan") if rms is None else float(rms)
     limit = max(RESIDUAL_NOISE_FACTOR * np.sqrt(3.0) * tracker_noise, RESIDUAL_FLOOR)
-    if not np.isfinite(rms) or rms > limit:
+    if (doc.get("residuals") or {}).get("rms", 0.0) is not None and (not np.isfinite(rms) or rms > limit):
         problems.append(f"residual RMS {1e3 * rms:.1f} mm is far above the tracker noise "
                         f"({1e3 * tracker_noise:.2f} mm per axis; limit {1e3 * limit:.0f} mm)")
     worst: dict[str, tuple[float, str]] = {}
-    for p in doc["parameters"]:
+    for p in doc.get("parameters") or []:
         if p["status"] != "estimated" or p["group"] not in ("offsets", "translations", "rotations"):
             continue
         limit_p = MAX_TRANSLATION_CORRECTION if p["unit"] == "m" else MAX_ROTATION_CORRECTION
@@ -49,6 +50,8 @@ def fit_problems(doc: dict[str, Any], tracker_noise: float) -> list[str]:
 
 def verification_problems(doc: dict[str, Any]) -> list[str]:
     """What makes a verification.yaml body say the calibration made things worse (empty: fine)."""
+    if "nominal" not in doc or "calibrated" not in doc:  # tracker-free: no marker positions compared
+        return []
     nom, cal = float(doc["nominal"]["rms"]), float(doc["calibrated"]["rms"])
     if not np.isfinite(cal) or (cal > WORSE_FACTOR * nom and cal - nom > WORSE_MARGIN):
         return [f"the calibrated model is worse than the nominal one on the verification poses "

@@ -101,7 +101,8 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
     header_meta: dict[str, Any] = {"plan": plan_info, "joints": joints, "markers": markers} | drv.meta()
     try:
         mlog = MeasurementLog.open(out, joints, markers,
-                                   measurement_header(out, driver, set_name, inputs, header_meta), restart=restart)
+                                   measurement_header(out, driver, set_name, inputs, header_meta), restart=restart,
+                                   points=not ctx.cell.fixed_points.empty)
     except BaseException:
         drv.close()
         raise
@@ -147,7 +148,8 @@ def _import(ctx: RunContext, cls, set_name: str, options: dict, out: Path, t0: f
         inputs = {"model": ctx.run / MODEL} | ({"source": source} if source and source.is_file() else {})
         header = measurement_header(out, cls.name, set_name, inputs,
                                     {"plan": {"source": "import"}, "joints": joints, "markers": markers} | drv.meta())
-        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True, sync=False)
+        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True, points=not ctx.cell.fixed_points.empty,
+                                   sync=False)
         readings = list(drv.readings([]))  # an importer holds its whole file anyway: check it at once
         check_readings(ctx, readings, drv.source())
         for reading in readings:
