@@ -26,7 +26,7 @@ from .artifacts import (
     temp_beside,
 )
 from .artifacts.measurements import TEXT_COLUMNS, Measurements
-from .errors import CalibError
+from .errors import CalibError, clip
 
 STATUSES = ("ok", "unreachable", "timeout", "tracker_lost", "too_noisy", "approach")
 DIRECTION_TOL = 1e-6  # [rad or m] a joint that moved less than this has no new approach side
@@ -192,12 +192,16 @@ def read_frame(path: Path, frame, joints: list[str], markers: list[str]):
     for col in need:
         if col not in frame.columns:
             raise CalibError(f"column '{col}' is missing", path)
-    for col in need + [f"dir_{j}" for j in joints if f"dir_{j}" in frame.columns]:
+    for col in [c for c in frame.columns if c not in TEXT_COLUMNS]:  # every number column (std, dir_, time too)
         # text read as object (pandas 2) or str (pandas 3) dtype; an empty body reads as text
         if not pd.api.types.is_numeric_dtype(frame[col]) and len(frame):
-            bad = pd.to_numeric(frame[col], errors="coerce").isna() & (frame[col] != "")
-            row = int(np.argmax(bad.to_numpy()))
-            raise CalibError(f"'{frame[col].iloc[row]}' is not a number", path, f"row {row + 1}, column {col}")
+            numbers = pd.to_numeric(frame[col], errors="coerce")
+            bad = (numbers.isna() & frame[col].notna() & (frame[col] != "")).to_numpy()
+            if bad.any():
+                row = int(np.argmax(bad))
+                raise CalibError(f"{clip(repr(frame[col].iloc[row]), 80)} is not a number", path,
+                                 f"row {row + 1}, column {col}")
+            frame[col] = numbers
     return frame
 
 

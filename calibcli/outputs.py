@@ -58,6 +58,4 @@ def check_output(out: Path, run: Path, default: Path) -> Path:
     if why is not None:
         raise CalibError(f"is {why}: calib does not overwrite a stage's inputs or artifacts; "
                          "give another --out", out)
-    if not out.parent.is_dir():
-        raise CalibError(f"its folder {out.parent} does not exist: create it or give another --out", out)
     return out

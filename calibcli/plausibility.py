@@ -26,9 +26,8 @@ def fit_problems(doc: dict[str, Any], tracker_noise: float) -> list[str]:
     """What makes an identified.yaml body physically absurd (empty: plausible)."""
     problems = []
     rms = (doc.get("residuals") or {}).get("rms")
-    rms = float("nan") if rms is None else float(rms)
     limit = max(RESIDUAL_NOISE_FACTOR * np.sqrt(3.0) * tracker_noise, RESIDUAL_FLOOR)
-    if (doc.get("residuals") or {}).get("rms", 0.0) is not None and (not np.isfinite(rms) or rms > limit):
+    if rms is not None and (not np.isfinite(float(rms)) or float(rms) > limit):
         problems.append(f"residual RMS {1e3 * rms:.1f} mm is far above the tracker noise "
                         f"({1e3 * tracker_noise:.2f} mm per axis; limit {1e3 * limit:.0f} mm)")
     worst: dict[str, tuple[float, str]] = {}

@@ -108,9 +108,9 @@ def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> Verify
         doc["fixed_points"], cal_path = _fixed_points(ctx, cal, data, plot)
         if cal_path is not None:
             inputs["calibration"] = cal_path
-    doc["timing"] = {"seconds": round(time.perf_counter() - t0, 4)}
     problems = verification_problems(doc)
     doc["plausibility"] = record(problems)
+    doc["timing"] = {"seconds": round(time.perf_counter() - t0, 4)}
     path = write_yaml(run / VERIFICATION, "calib/verification", doc, inputs)
     fail_if(problems, path, "the verification")
     return VerifyResult(path, doc, png)
