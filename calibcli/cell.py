@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -13,25 +12,15 @@ import numpy as np
 from .dh import DhRow, dh_to_urdf
 from .errors import CalibError
 from .fixed_points import FixedPointSet, parse_fixed_points
+from .names import check_name
 from .schemas import validate
 from .se3 import transform
 from .textfiles import load_yaml_file, read_text
 
-#: names calib writes into CSV columns, YAML keys, file and folder names: safe in every one of them
-NAME_PATTERN = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
 MAX_CELL_NODES = 200_000  # values a cell may hold (a cell is a few hundred; YAML alias bombs are refused)
 MAX_MARKER_OFFSET = 2.0  # [m] a marker further than this from tool_link is in millimetres, not metres
 MAX_PRISMATIC_TRAVEL = 10.0  # [m] a prismatic range beyond this is in millimetres
 MAX_REVOLUTE_RANGE = 4 * math.pi + 1e-6  # [rad] a revolute range beyond two turns is in degrees
-
-
-def check_name(name: Any, what: str, path: Path, where: str) -> str:
-    """A name used in files calib writes: letters, digits and _ . + - (not starting with '.')."""
-    text = str(name)
-    if not NAME_PATTERN.match(text):
-        raise CalibError(f"{what} name {text[:60]!r} may hold only letters, digits and _ . + - (and not start with "
-                         "'.'): calib writes it into CSV columns, YAML keys and file names", path, where)
-    return text
 
 
 def first_nonfinite(doc: Any, where: str = "") -> str | None:

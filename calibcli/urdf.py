@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import CalibError
+from .names import check_name
 from .se3 import transform
 from .textfiles import read_text
 
@@ -68,6 +69,8 @@ class Urdf:
                     source, "field robot.tool_link" if cell else None,
                 )
             joint = by_child[link]
+            if joint.movable:  # its name becomes measurement columns (q_<joint>)
+                check_name(joint.name, "joint", self.path, f"joint '{joint.name}'")
             out.append(joint)
             link = joint.parent
         return out[::-1]

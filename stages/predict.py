@@ -17,6 +17,7 @@ from calibcli.errors import CalibError
 from calibcli.outputs import check_output
 from calibcli.reading_checks import check_joint_values
 from calibcli.run import IDENTIFIED, MODEL, PREDICTIONS, load_context
+from calibcli.runlock import writes_run
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,7 @@ def _quaternion(R: np.ndarray) -> np.ndarray:
     return q if w >= 0 else -q
 
 
+@writes_run("predict")
 def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> PredictResult:
     """Predict marker positions and tool poses (tracker frame) for each row of a joint CSV."""
     import pandas as pd

@@ -28,6 +28,7 @@ from calibcli.collision import (
 )
 from calibcli.errors import CalibError
 from calibcli.run import MODEL, SAMPLES, SAMPLES_FIGURE, RunContext, load_context, report_path
+from calibcli.runlock import writes_run
 from calibcli.workspace import facing_mask, parse_workspace, region_mask
 
 log = logging.getLogger(__name__)
@@ -116,6 +117,7 @@ def sample_ids(n: int) -> list[str]:
     return [f"s{i:0{width}d}" for i in range(n)]
 
 
+@writes_run("sample")
 def run_sample(run: Path, per_joint: int | dict[str, int] | None = None, random: int | None = None,
                seed: int | None = None, margin: float | None = None,
                ranges: dict[str, tuple[float, float]] | None = None, threads: int | None = None,

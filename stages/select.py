@@ -26,6 +26,7 @@ from calibcli.artifacts.selection import Selection
 from calibcli.errors import CalibError
 from calibcli.observability import O1, criterion, jacobian_blocks, make_design
 from calibcli.run import MODEL, SAMPLES, SELECTION, RunContext, load_context, selection_path
+from calibcli.runlock import writes_run
 from calibcli.search import method, random_baseline
 from calibcli.travel import METRICS, approach_poses, order_poses, travel
 
@@ -111,6 +112,7 @@ def _free(scene, Q: np.ndarray) -> np.ndarray:
     return ~colliding(scene, scene.self_pairs + scene.env_pairs, Qp, default_threads())
 
 
+@writes_run("select")
 def run_select(run: Path, count: int | None = None, method_name: str = "greedy", criterion_name: str = "O1",
                iterations: int = DEFAULT_ITERATIONS, seed: int = 0, set_name: str = "calibration",
                poses_file: Path | None = None, candidates: int = DEFAULT_CANDIDATES, approach: bool = False,

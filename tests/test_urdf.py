@@ -115,3 +115,10 @@ def test_a_cycle_of_joints_and_names_given_twice_are_refused():
         parse_urdf(twice)
     with pytest.raises(CalibError, match="link 'link1'.*two <link>"):
         parse_urdf(SMALL_ARM_URDF.replace('<link name="link2"/>', '<link name="link2"/><link name="link1"/>'))
+
+
+def test_a_joint_name_unsafe_for_a_csv_column_is_refused_on_the_chain():
+    u = parse_urdf(SMALL_ARM_URDF.replace('name="j2"', 'name="j,2"'))
+    with pytest.raises(CalibError, match=r"joint 'j,2'.*joint name 'j,2' may hold only"):
+        u.chain("base_link", "tool")
+    assert len(parse_urdf(SMALL_ARM_URDF.replace('name="camera_joint"', 'name="cam era"')).chain("base_link", "tool")) == 5

@@ -20,6 +20,7 @@ from calibcli import __version__
 from calibcli.artifacts import atomic_write_text
 from calibcli.errors import CalibError
 from calibcli.run import MODEL, report_path
+from calibcli.runlock import writes_run
 
 from .choice import section_model_choice
 from .html import e, note
@@ -69,6 +70,7 @@ def render(p: Page, t0: float) -> str:
             f"Figures are the PNG files next to this page.</footer></main></body></html>\n")
 
 
+@writes_run("report")
 def run_report(run: Path, plots: bool = True) -> ReportResult:
     """Write RUN/report/index.html (+ report/*.png) from whatever artifacts RUN holds."""
     t0 = time.perf_counter()
