@@ -44,11 +44,12 @@ test: $(STAMP)
 ROS1_DEBS := python3-rospy python3-rosmaster python3-rosbag python3-rostopic python3-sensor-msgs \
 	python3-geometry-msgs python3-trajectory-msgs python3-visualization-msgs python3-tf2-msgs python3-actionlib
 BROWSER_DEBS := chromium chromium-driver
+TERMINAL_DEBS := tmux  # a real terminal for the hand-guided recording test
 SUDO := $(if $(filter 0,$(shell id -u)),,sudo)
 
 system-deps:
 	$(SUDO) apt-get update -qq
-	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $(ROS1_DEBS) $(BROWSER_DEBS)
+	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $(ROS1_DEBS) $(BROWSER_DEBS) $(TERMINAL_DEBS)
 
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py

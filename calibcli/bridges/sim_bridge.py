@@ -12,6 +12,8 @@ rehearse a campaign's error handling, e.g. "c003=unreachable,c004=lost,c005=hang
   noisy             read_markers reports a 5 mm spread (first attempt only)
   crash             the bridge exits with code 3 at move_to
   garbage           the bridge prints a line that is not JSON at move_to
+--hand-guided simulates `calib measure --hand-guided`: a read_joints naming a fixed point answers a
+new posture that puts the true ball into it (its play as --noise, slips with --outliers).
 The bridge ends when its stdin closes (calib exited or was killed) or on "shutdown".
 """
 
@@ -68,6 +70,8 @@ class SimBridge:
         self.q = np.where(np.isfinite(self.q), self.q, 0.0)
         self.pose = ""
         self.reading = None
+        self.hand = HandGuiding(self.ctx, self.sim.settings, args.noise, args.outliers, args.set) \
+            if args.hand_guided else None
 
     def _fault(self, kind: str) -> float | None:
         """The fault's argument if the current pose has this fault and it still applies."""
@@ -121,6 +125,11 @@ class SimBridge:
                 time.sleep(hang)
             return {"ok": True}
         if op == "read_joints":
+            if self.hand is not None and req.get("point"):  # hand-guided: the user put the ball into `point`
+                try:
+                    self.q = self.hand.next(str(req["point"]))
+                except Exception as exc:  # noqa: BLE001 - any failure is the request's answer, not a crash
+                    return {"ok": False, "error": "unknown_point", "message": str(exc)}
             return {"ok": True, "q": {j: float(v) for j, v in zip(self.joints, self.q)}, "time": time.time()}
         if op == "read_markers":
             r = self.reading
@@ -142,6 +151,28 @@ class SimBridge:
         return {"ok": False, "error": "unknown_op", "message": f"unknown op {op!r}"}
 
 
+class HandGuiding:
+    """--hand-guided: each read_joints naming a point returns a new simulated posture in it."""
+
+    def __init__(self, ctx, settings, play: float | None, slips: float, set_name: str):
+        from ..fixed_point_sim import FixedPointWorld
+        from ..simulation import truth_for_run
+
+        self.ctx, self.play, self.slips, self.set = ctx, play, slips, set_name
+        self.world = FixedPointWorld(ctx, truth_for_run(ctx, settings), settings.seed)
+        self.count: dict[str, int] = {}
+
+    def next(self, point: str):
+        fps = self.ctx.cell.fixed_points
+        fp = fps.find(point)
+        if fp is None:
+            raise ValueError(f"no fixed point '{point}' in the cell")
+        k = self.count.get(point, 0)
+        self.count[point] = k + 1
+        play = self.play if self.play is not None else fp.play
+        return self.world.posture(point, f"hand/{self.set}/{k}", fps, play, self.slips)[0]
+
+
 def main(argv: list[str] | None = None) -> int:
     """Serve requests from stdin until it closes or a shutdown request comes."""
     ap = argparse.ArgumentParser(prog="python -m calibcli.bridges.sim_bridge", description=__doc__,
@@ -159,6 +190,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--marker-error", type=float, default=TRUTH.marker)
     ap.add_argument("--delay", type=float, default=0.0, help="seconds per move_to")
     ap.add_argument("--faults", default="", help="injected failures, e.g. c003=unreachable,c005=hang:3")
+    ap.add_argument("--hand-guided", action="store_true",
+                    help="read_joints with a point gives a new posture with the ball in that fixed point "
+                         "(noise: the ball's play, outliers: slip probability)")
     args = ap.parse_args(argv)
     from ..errors import CalibError
 

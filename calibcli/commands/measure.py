@@ -39,8 +39,9 @@ def command(
     delay: float = typer.Option(0.0, help="Seconds to wait per pose (rehearse a campaign's timing).", rich_help_panel=SIM),
     file: Optional[Path] = typer.Option(None, "--file", help="CSV file to import.", rich_help_panel=FILES),
     map_file: Optional[Path] = typer.Option(None, "--map", help="Column map YAML for --driver csv.", rich_help_panel=FILES),
-    positions: Optional[str] = typer.Option(None, "--positions", help="--driver mukca: only these tool positions (comma-separated).", rich_help_panel=FILES),
+    positions: Optional[str] = typer.Option(None, "--positions", help="--driver mukca, sim-fixed and --hand-guided: only these tool positions (comma-separated).", rich_help_panel=FILES),
     skip_positions: Optional[str] = typer.Option(None, "--skip-positions", help="--driver mukca: all tool positions but these.", rich_help_panel=FILES),
+    hand_guided: bool = typer.Option(False, "--hand-guided", help="Record fixed-point postures by hand through the bridge (--command): a key per posture.", rich_help_panel=LIVE),
     bag: Optional[Path] = typer.Option(None, "--bag", help="ROS 1/2 bag to replay (--driver rosbag).", rich_help_panel=FILES),
     bridge: Optional[str] = typer.Option(None, "--command", help="Bridge process speaking calib's JSON-lines protocol ({run}, {set}, {python} are filled in).", rich_help_panel=LIVE),
     timeout: Optional[float] = typer.Option(None, help="Seconds a bridge may take for move_to and reads (default: measure.exec.timeout, 30).", rich_help_panel=LIVE),
@@ -58,7 +59,12 @@ def command(
                "marker_error": marker_error, "delay": delay, "file": file, "map": map_file, "bag": bag,
                "positions": positions, "skip_positions": skip_positions,
                "command": bridge, "timeout": timeout, "settle_timeout": settle_timeout, "max_std": max_std}
-    res = run_measure(run, driver, set_name, options, poses=poses, seed=seed, restart=restart, retries=retries)
+    if hand_guided:
+        from stages.measure_by_hand import run_hand_guided
+
+        res = run_hand_guided(run, set_name, options, [p for p in (positions or "").split(",") if p], restart)
+    else:
+        res = run_measure(run, driver, set_name, options, poses=poses, seed=seed, restart=restart, retries=retries)
     rows = [[k, v] for k, v in sorted(res.counts.items())]
     rows += [["measured now", res.measured_now], ["already on disk", res.skipped],
              ["seconds", f"{res.seconds:.1f}"]]

@@ -374,6 +374,14 @@ class ExecDriver(Driver):
         return Reading(target.pose, np.asarray(q, float), np.full((len(self.markers), 3), np.nan), status,
                        time.time(), kind=target.kind, message=message)
 
+    def read_joints(self, **fields: Any) -> np.ndarray:
+        """The joint state now, `fields` passed on (hand-guided recording names the point)."""
+        self._start()
+        try:
+            return self._joints(self._step("read_joints", self.settings["timeout"], **fields))
+        except _PoseFailed as fail:
+            raise CalibError(fail.message) from None
+
     def readings(self, plan: list[PlannedPose]) -> Iterator[Reading]:
         """Visit each pose of `plan` in order through the bridge."""
         if not plan:

@@ -1,0 +1,100 @@
+"""`calib measure --hand-guided` in a real terminal (tmux send-keys / capture-pane) against the sim
+bridge: key presses record postures, undo, switch points; a kill loses nothing; a rerun resumes."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+import uuid
+
+import pytest
+import yaml
+from conftest import EXAMPLES
+
+from calibcli.measurements import load_measurements
+from calibcli.run import load_context
+from stages.model import run_model
+
+CALIB = os.path.join(os.path.dirname(sys.executable), "calib")
+
+
+def tmux(*args: str) -> str:
+    return subprocess.run(["tmux", *args], capture_output=True, text=True, timeout=20).stdout
+
+
+def screen(session: str) -> str:
+    return tmux("capture-pane", "-p", "-t", session, "-S", "-60")
+
+
+def wait_for(session: str, text: str, seconds: float = 90.0) -> str:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        out = screen(session)
+        if text in out:
+            return out
+        time.sleep(0.2)
+    raise AssertionError(f"'{text}' did not appear within {seconds} s; the screen:\n{screen(session)}")
+
+
+@pytest.fixture
+def run(tmp_path):
+    if shutil.which("tmux") is None:
+        if os.environ.get("CI") == "true":
+            pytest.fail("tmux is not installed (make system-deps)")
+        pytest.skip("tmux is not installed (make system-deps installs it)")
+    (tmp_path / "panda.urdf").write_text((EXAMPLES / "panda" / "panda.urdf").read_text())
+    doc = {"name": "hand", "robot": {"urdf": "panda.urdf", "base_link": "panda_link0", "tool_link": "panda_link8"},
+           "markers": {"ball": [0.0, 0.0, 0.05]},
+           "artefacts": {"sockets": {"points": ["hole_0", "hole_1"],
+                                     "distances": [{"between": ["hole_0", "hole_1"], "length": 0.05}]}}}
+    (tmp_path / "cell.yaml").write_text(yaml.safe_dump(doc))
+    return run_model(tmp_path / "run", tmp_path / "cell.yaml").path.parent
+
+
+def start(run, session: str) -> None:
+    bridge = "{python} -m calibcli.bridges.sim_bridge {run} --hand-guided --seed 3"
+    cmd = f"{CALIB} measure {run} --hand-guided --positions front --command '{bridge}'; echo CALIB-EXITED $?; sleep 60"
+    tmux("new-session", "-d", "-s", session, "-x", "220", "-y", "50", cmd)
+
+
+def rows(run):
+    ctx = load_context(run)
+    data = load_measurements(run / "measurements" / "calibration.csv", list(ctx.model.joint_names),
+                             list(ctx.model.marker_names), "")
+    return list(zip(data.poses, data.points))
+
+
+def test_record_undo_next_kill_and_resume(run):
+    session = f"calib-{uuid.uuid4().hex[:8]}"
+    try:
+        start(run, session)
+        wait_for(session, "put the ball into front/hole_0")
+        for k in range(1, 4):
+            tmux("send-keys", "-t", session, "Enter")
+            wait_for(session, f"recorded front/hole_0/00{k}")
+        assert "> front/hole_0: 3 postures, wrist spread" in screen(session)  # count and variety shown
+        tmux("send-keys", "-t", session, "u")
+        wait_for(session, "undone front/hole_0/003")
+        assert "front/hole_0: 2 postures" in screen(session)
+        tmux("send-keys", "-t", session, "n")
+        wait_for(session, "put the ball into front/hole_1")
+        tmux("send-keys", "-t", session, "Enter")
+        wait_for(session, "recorded front/hole_1/001")
+        tmux("kill-session", "-t", session)  # the terminal goes away: calib is killed (SIGHUP)
+        time.sleep(1.0)
+        assert rows(run) == [("front/hole_0/001", "front/hole_0"), ("front/hole_0/002", "front/hole_0"),
+                             ("front/hole_1/001", "front/hole_1")]  # every posture was on disk at once
+
+        start(run, session)  # rerun: resumes with the postures on disk
+        out = wait_for(session, "resumed")
+        assert "front/hole_0: 2 postures" in out and "front/hole_1: 1 posture" in out
+        tmux("send-keys", "-t", session, "Enter")
+        wait_for(session, "recorded front/hole_0/003")
+        tmux("send-keys", "-t", session, "q")
+        wait_for(session, "CALIB-EXITED 0")
+        assert [p for p, _ in rows(run)][-1] == "front/hole_0/003" and len(rows(run)) == 4
+    finally:
+        tmux("kill-session", "-t", session)
