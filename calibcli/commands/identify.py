@@ -40,19 +40,15 @@ def command(
 
     res = run_identify(run, IdentifyOptions(solver, model, _groups(fix), _groups(free), max_iterations, tol,
                                             reject_sigma, folds=folds, cv_seed=cv_seed))
-    d = res.doc
-    choice = d.get("model_choice")
+    from ..artifacts.identified import Identified
+
+    ident = Identified.read(res.path, check_inputs=False)
+    choice = ident.model_choice
     if choice:
         rows = [[c["name"], c["free_parameters"], f"{1e3 * c['cv_rms']:.4f}",
                  "chosen" if c["chosen"] else ("within noise" if c["within_noise"] else "")]
                 for c in choice["candidates"]]
         print_table(f"model choice: {choice['method']}", ["candidate", "free", "CV RMS (mm)", ""], rows)
         typer.echo(choice["why"])
-    rows = [["model", d["model"]], ["solver", d["solver"]["name"]], ["iterations", d["solver"]["iterations"]],
-            ["stopping", d["solver"]["stopping"]], ["free parameters", d["counts"]["free"]],
-            ["unidentifiable here", d["counts"]["unidentifiable"]],
-            ["readings used / rejected", f"{d['data']['used']} / {d['data']['rejected']}"],
-            ["residual RMS (mm)", f"{1e3 * d['residuals']['rms']:.4f}"],
-            ["residual max (mm)", f"{1e3 * d['residuals']['max']:.4f}"],
-            ["seconds", d["timing"]["seconds"]]]
+    rows = ident.summary_rows()
     print_table(str(res.path), ["identify", "value"], rows)

@@ -26,16 +26,16 @@ def command(
     run = ensure_model(run, cell)
 
     res = run_verify(run, plot=plot, reregister=reregister)
-    d = res.doc
-    if "nominal" in d:
-        rows = [[k, f"{1e3 * d['nominal'][k]:.4f}", f"{1e3 * d['calibrated'][k]:.4f}"]
-                for k in ("mean", "rms", "median", "max")]
-        print_table(f"{res.path}: {d['poses']} poses, {d['readings']} marker readings (errors in mm)",
-                    ["error", "nominal", "calibrated"], rows)
-        typer.echo(f"improvement: {d['improvement_percent']:.1f} % (1 - calibrated / nominal mean error, "
+    from ..artifacts.verification import Verification
+
+    v = Verification.read(res.path, check_inputs=False)
+    if v.nominal is not None:
+        print_table(f"{res.path}: {v.poses} poses, {v.readings} marker readings (errors in mm)",
+                    ["error", "nominal", "calibrated"], v.error_rows())
+        typer.echo(f"improvement: {v.improvement_percent:.1f} % (1 - calibrated / nominal mean error, "
                    "the rate of Table I in Pascal et al.'s ROS calibration paper)")
-    if "fixed_points" in d:
-        _fixed_points_table(res.path, d["fixed_points"])
+    if v.fixed_points is not None:
+        _fixed_points_table(res.path, v.fixed_points)
     if res.plot:
         typer.echo(f"plot: {res.plot}")
     from stages.report import run_report  # the run's report page, now with the verification

@@ -35,7 +35,7 @@ def section_model_choice(p: Page) -> str:
     if not ident:
         out.append(note(f"No identified.yaml: run `calib identify {p.run}`.", "warn"))
         return "".join(out) + "</section>"
-    choice = ident.get("model_choice")
+    choice = ident.model_choice
     if choice:
         out.append(kv([("method", choice.get("method", "–")), ("chosen", choice.get("chosen", "–")),
                        ("why", choice.get("why", "–"))]))
@@ -47,7 +47,7 @@ def section_model_choice(p: Page) -> str:
         out.append(table(["candidate", "error model", "free parameters", "CV RMS [mm]", "condition", ""], rows,
                          "num"))
     else:
-        out.append(note(f"The error model {ident.get('model', '–')} was given (--model); no candidates compared."))
+        out.append(note(f"The error model {ident.model} was given (--model); no candidates compared."))
     try:
         xyz, u = workspace_uncertainty(p.run)
     except Exception as exc:  # noqa: BLE001 - the map is optional: say why it is missing
