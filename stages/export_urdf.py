@@ -15,7 +15,7 @@ from calibcli.errors import CalibError
 from calibcli.exports import FORMATS, ExportOptions, Geometry, geometry
 from calibcli.outputs import check_output
 from calibcli.plausibility import check_exportable
-from calibcli.run import CORRECTIONS, IDENTIFIED, MODEL, VERIFICATION, load_context
+from calibcli.run import CORRECTIONS, IDENTIFIED, MODEL, VERIFICATION, load_context, measurement_path
 from calibcli.runlock import writes_run
 from calibcli.se3 import exp6, matrix_to_rpy
 
@@ -58,17 +58,40 @@ def corrections(robot: CalibratedRobot) -> dict:
             "joints": rows, "note": note}
 
 
-def left_out_messages(geo: Geometry, run: Path, fmt: str) -> list[str]:
-    """What a geometric-only export leaves out of the identified model, and what still applies it."""
+def left_out_messages(robot: CalibratedRobot, geo: Geometry, run: Path, fmt: str) -> list[str]:
+    """What a geometric-only export leaves out of the identified model, how much that moves the
+    markers on the calibration poses, and what still applies the full model."""
     if not geo.left_out:
         return []
     from calibcli.terms import joint_term
 
     what = "; ".join(f"{t}: {next(iter(joint_term(t).groups.values()))}" for t in geo.left_out)
-    return [f"{' and '.join(geo.left_out)} {'were' if len(geo.left_out) > 1 else 'was'} identified ({what}), but "
-            f"the {fmt} export holds the geometric model only: robot descriptions have no place for them.",
-            f"`calib predict {run} --file joints.csv` (and calibcli.api's Run.predict) still apply the full model: "
-            "marker positions and tool poses for joint rows in visiting order, with the joint terms included."]
+    out = [f"{' and '.join(geo.left_out)} {'were' if len(geo.left_out) > 1 else 'was'} identified ({what}), but "
+           f"the {fmt} export holds the geometric model only: robot descriptions have no place for them."]
+    mpath = measurement_path(run, "calibration")
+    if mpath.is_file():
+        from calibcli.measurements import load_measurements
+
+        model = robot.model
+        data = load_measurements(mpath, list(model.joint_names), list(model.marker_names), rerun=f"calib measure {run}")
+        full = robot.predict(data.Q, data.direction)[0]
+        geometric = model.points_at(robot.theta, model.tool_frames(robot.theta, data.Q))
+        d = np.linalg.norm(full - geometric, axis=2)
+        out.append(f"On the calibration poses that leaves the markers {1e3 * np.sqrt(np.mean(d ** 2)):.3f} mm RMS "
+                   f"({1e3 * d.max():.3f} mm at most) from the full model's prediction.")
+    out.append(f"`calib predict {run} --file joints.csv` (and calibcli.api's Run.predict) still apply the full model: "
+               "marker positions and tool poses for joint rows in visiting order, with the joint terms included.")
+    return out
+
+
+def _require_tracker(run: Path) -> None:
+    """Refuse a TF of the tracker when the campaign never saw it (fixed points, distances only)."""
+    from calibcli.artifacts import read_yaml
+
+    doc = read_yaml(run / IDENTIFIED, "calib/identified", rerun=f"calib identify {run}")
+    if not any(p.get("group") == "base" and p.get("status") == "estimated" for p in doc.get("parameters", [])):
+        raise CalibError("its campaign does not observe the tracker -> base placement (no tracker, or fixed "
+                         "points and distances only), so there is no tracker transform to export", run / IDENTIFIED)
 
 
 @writes_run("export-urdf")
@@ -81,6 +104,8 @@ def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, fm
     if fmt not in FORMATS:
         raise CalibError(f"unknown export format '{fmt}'; use one of {', '.join(FORMATS)}", None, "--format")
     spec = FORMATS[fmt]
+    if out is not None and out.is_dir():
+        raise CalibError(f"is a folder; give the file to write (e.g. {out / spec.file})", out, "--out")
     ctx = load_context(run)
     robot = load_calibrated(ctx)
     if not force:
@@ -88,11 +113,13 @@ def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, fm
         check_exportable(run, read_yaml(run / IDENTIFIED, "calib/identified", f"calib identify {run}"),
                          read_yaml(verification, "calib/verification", f"calib verify {run}", check_inputs=False)
                          if verification.is_file() else None)
+    if fmt == "tf":
+        _require_tracker(run)
     geo = geometry(robot)
     path = check_output(out, run, run / spec.file) if out else run / spec.file
     inputs = {"model": run / MODEL, "identified": run / IDENTIFIED}
     messages = spec.write(geo, path, inputs, spec.schema, ExportOptions(tracker_root, tracker_frame))
-    messages = messages + left_out_messages(geo, run, fmt)
+    messages = messages + left_out_messages(robot, geo, run, fmt)
     record = {"path": os.path.relpath(path, run), "sha256": sha256_file(path)}
     if fmt == "urdf":
         doc = corrections(robot) | {"urdf": record | {"source": os.path.relpath(input_path(run / MODEL, ctx.doc, "urdf"), run)}}
