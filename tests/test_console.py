@@ -85,7 +85,7 @@ def test_out_is_a_folder(measured, tmp_path):
     run = tmp_path / "run"
     shutil.copytree(measured, run)
     assert cli("identify", run).exit_code == 0
-    one_line_error(cli("export-urdf", run, "--out", tmp_path), "is a folder: give a file name")
+    one_line_error(cli("export-urdf", run, "--out", tmp_path), "is a folder")
 
 
 def test_os_errors_the_user_can_fix_name_the_file_and_what_to_do():

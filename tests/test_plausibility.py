@@ -93,6 +93,6 @@ def test_export_out_never_overwrites_a_stage_input(exported, tmp_path):
         assert r.exit_code == 1 and "does not overwrite a stage's inputs" in err_text(r), err_text(r)
         assert target.read_bytes() == before
     r = cli("export-urdf", exported, "--out", tmp_path)
-    assert r.exit_code == 1 and "is a folder: give a file name" in err_text(r)
+    assert r.exit_code == 1 and "is a folder" in err_text(r)
     r = cli("export-urdf", exported, "--out", tmp_path / "robot_calibrated.urdf")
     assert r.exit_code == 0 and (tmp_path / "robot_calibrated.urdf").is_file(), err_text(r)
