@@ -297,3 +297,16 @@ def test_tracker_on_ros_topics(tmp_path):
         if cell is not None:
             cell.stop()
         graph.close()
+
+
+def test_mocap_average_drops_glitches_and_sparse_markers():
+    """The simulated mocap's frames are averaged as the ROS tracker's: glitches out, too few samples blank."""
+    from calibcli.bridges.trackers import average
+
+    rng = np.random.default_rng(0)
+    good = rng.normal([0.1, 0.2, 0.3], 1e-4, (40, 3))
+    frames = {"m1": [*good.tolist(), [0.15, 0.2, 0.3]], "m2": good[:3].tolist(), "m3": []}
+    r = average(frames, ["m1", "m2", "m3"], min_samples=5)
+    assert np.allclose(r.markers["m1"], good.mean(axis=0), atol=1e-9)  # the 5 cm glitch is dropped
+    assert abs(r.std["m1"] - 1e-4) < 3e-5
+    assert r.markers["m2"] is None and r.markers["m3"] is None and r.std["m2"] is None

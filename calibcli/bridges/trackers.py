@@ -16,8 +16,6 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 SOURCES = ("ros", "franky-sim")
 WHERE = "measure.franky.tracker"
 
@@ -35,17 +33,15 @@ class Averaged:
 
 
 def average(frames: dict[str, list[list[float]]], names: list[str], min_samples: int) -> Averaged:
-    """Mean of each marker's samples and their spread (RMS over x, y, z of the standard deviation)."""
+    """Each marker's glitch-robust mean and spread: the ROS bridges' robust_mean (one averaging for all)."""
+    from .ros_tracker import robust_mean
+
     markers: dict[str, list[float] | None] = {}
     std: dict[str, float | None] = {}
     for m in names:
-        s = np.asarray(frames.get(m) or [], float).reshape(-1, 3)
-        s = s[np.isfinite(s).all(axis=1)]
-        if len(s) < min_samples:
-            markers[m], std[m] = None, None
-            continue
-        markers[m] = [float(c) for c in s.mean(axis=0)]
-        std[m] = float(np.sqrt(np.mean(s.var(axis=0, ddof=1)))) if len(s) > 1 else None
+        mean, spread, _ = robust_mean([tuple(p) for p in frames.get(m) or []], min_samples)
+        markers[m] = list(mean) if mean is not None else None
+        std[m] = spread
     return Averaged(markers, std)
 
 
