@@ -252,7 +252,11 @@ def test_tracker_on_ros_topics(tmp_path):
     try:
         graph.master()
         cell = SimCell(run, "--ros-topics", "/fr3_mocap", env=graph.env)
-        graph.wait_topics([f"/fr3_mocap/{m}" for m in names])
+        try:
+            graph.wait_topics([f"/fr3_mocap/{m}" for m in names])
+        except RuntimeError as exc:
+            cell.stop()
+            raise AssertionError(f"{exc}; the simulated cell said: {cell.proc.stderr.read()[-2000:]}") from None
         argv = cell.bridge("--allow-unchecked-moves").replace("{python}", sys.executable).replace("{run}", str(run))
         p = subprocess.Popen(argv.split(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True, start_new_session=True, env=graph.env)

@@ -254,10 +254,16 @@ def serve_mocap(cell: SimCell, sock: socket.socket, stop: threading.Event) -> No
 
 
 def publish_ros(cell: SimCell, prefix: str, rate: float, stop: threading.Event) -> None:
-    """The mocap on ROS 1 topics (PointStamped per marker, frame `tracker`) until stop is set."""
-    from .ros1_sim import import_rospy
+    """The mocap on ROS 1 topics (PointStamped per marker, frame `tracker`) until stop is set; a failure
+    to join the graph ends the cell (stderr says why)."""
+    from .ros1_bridge import import_rospy
 
-    rospy = import_rospy()
+    try:
+        rospy = import_rospy()
+    except RuntimeError as exc:
+        sys.stderr.write(f"franky_sim_cell: {exc}\n")
+        stop.set()
+        return
     from geometry_msgs.msg import PointStamped
 
     rospy.init_node("franky_sim_mocap", anonymous=True, disable_signals=True)

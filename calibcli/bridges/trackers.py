@@ -113,11 +113,13 @@ class RosTopics:
 
     def start(self) -> None:
         """Join the ROS graph and subscribe; SystemExit naming what the graph has when a topic is missing or wrong."""
-        from .ros1_bridge import subscribe_tracker
-        from .ros1_sim import import_rospy
+        from .ros1_bridge import import_rospy, subscribe_tracker
         from .ros_core import MarkerBuffer
 
-        rospy = import_rospy()
+        try:
+            rospy = import_rospy()
+        except RuntimeError as exc:
+            raise SystemExit(f"franky_bridge: {exc}") from None
         import rosgraph
 
         uri = rosgraph.get_master_uri()
