@@ -83,6 +83,14 @@ class Run:
         """The identified marker points in tool_link [m]."""
         return {m: np.array(v, float) for m, v in self.identified["markers"].items()}
 
+    @cached_property
+    def geometry(self):
+        """The calibrated joint origins (nominal and calibrated 4x4, delta, offset per chain joint),
+        tracker -> root, markers: what every export is made from (calibcli.exports.Geometry)."""
+        from .exports import geometry
+
+        return geometry(self.robot)
+
     @property
     def residual_rms(self) -> float:
         """RMS marker residual of the calibration set [m]."""

@@ -120,6 +120,11 @@ def test_parameters_and_errors(runs, tmp_path):
     assert est.status == "estimated" and est.unit == "m" and 0 < est.std_error < 1e-4
     assert run.model == "geometric" and run.residual_rms < 5e-4
     assert run.tracker_to_base.shape == (4, 4) and set(run.markers) == set(run.marker_names)
+    elbow = run.geometry.joint("elbow_joint")  # its calibrated origin: nominal @ exp(delta)
+    assert elbow.delta[0] == pytest.approx(est.value)
+    from calibcli.se3 import exp6
+
+    np.testing.assert_allclose(elbow.calibrated, elbow.nominal @ exp6(elbow.delta), atol=1e-15)
     with pytest.raises(CalibError, match="columns"):
         run.predict(np.zeros((2, 3)))
     with pytest.raises(CalibError, match="NaN"):
