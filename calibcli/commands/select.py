@@ -30,26 +30,32 @@ def command(
     approach_step: float = typer.Option(0.05, help="Approach distance per joint [rad or m]."),
     approach_direction: str = typer.Option("+", help="Side every joint arrives from: + or -."),
     travel_metric: str = typer.Option("l1", "--travel-metric", help="l1 (total joint motion) or max (largest joint move)."),
+    add: Optional[int] = typer.Option(None, "--add", help="After identify: the N next poses that most shrink the "
+                                      "predicted uncertainty over --region, into selection-add.csv."),
+    region: Optional[str] = typer.Option(None, "--region", help="With --add: the box xmin,xmax,ymin,ymax,zmin,zmax "
+                                         "[m, base_link] where the tool must be accurate (default: the workspace)."),
 ) -> None:
     """Choose the poses to measure, order them to cut travel, write selection.csv."""
     from stages.model import ensure_model
     from stages.select import run_select
 
     run = ensure_model(run, cell)
+    if add is not None:
+        from stages.select_add import run_add
+
+        r = run_add(run, add, region, candidates, seed)
+        print_table(f"{r.path}", ["next poses", "value"],
+                    [["poses", r.count], ["region points", r.region_points],
+                     ["mean 95 % bound before (mm)", f"{1e3 * r.before:.4f}"],
+                     ["mean 95 % bound after (mm)", f"{1e3 * r.after:.4f}"],
+                     ["worst before / after (mm)", f"{1e3 * r.worst_before:.4f} / {1e3 * r.worst_after:.4f}"],
+                     ["seconds", f"{r.seconds:.2f}"]])
+        return
 
     res = run_select(run, count=count, method_name=method, criterion_name=criterion, iterations=iterations,
                      seed=seed, set_name=set_name, poses_file=poses, candidates=candidates, approach=approach,
                      approach_step=approach_step, approach_direction=approach_direction, metric=travel_metric)
-    def fmt(v: float | None) -> str:
-        return "-" if v is None else f"{v:.4g}"
-    rows = [["poses", res.count], ["identifiable parameters", res.n_identifiable], ["method", res.method],
-            [f"{res.criterion} ({'log' if res.criterion == 'O1' else 'value'})", fmt(res.value)]]
-    if res.random_value is not None:
-        rows.append([f"{res.criterion} of a random draw", fmt(res.random_value)])
-    if res.set_name == "calibration":
-        rows += [["candidates", res.candidates], ["iterations", res.iterations]]
-    saved = 100 * (1 - res.travel_after / res.travel_before) if res.travel_before > 0 else 0.0
-    rows += [["travel unordered", f"{res.travel_before:.2f}"], ["travel ordered", f"{res.travel_after:.2f}"],
-             ["travel saved", f"{saved:.0f} %"], ["approach poses", res.approach_rows],
-             ["seconds", f"{res.seconds:.2f}"]]
+    from ..artifacts.selection import Selection
+
+    rows = Selection.read(res.path, check_inputs=False).summary_rows()
     print_table(f"{res.path}", ["selection", "value"], rows)
