@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed-stamp
 WHEELS := $(VENV)/wheelhouse
 DEMO   := runs/demo-ur10e
 
-.PHONY: install demo test bench clean regression-update all-runs system-deps
+.PHONY: install demo test bench clean regression-update all-runs system-deps unsafe-names
 
 install: $(STAMP)
 
@@ -44,11 +44,12 @@ test: $(STAMP)
 ROS1_DEBS := python3-rospy python3-rosmaster python3-rosbag python3-rostopic python3-sensor-msgs \
 	python3-geometry-msgs python3-trajectory-msgs python3-visualization-msgs python3-tf2-msgs python3-actionlib
 BROWSER_DEBS := chromium chromium-driver
+TERMINAL_DEBS := tmux  # a real terminal for the hand-guided recording test
 SUDO := $(if $(filter 0,$(shell id -u)),,sudo)
 
 system-deps:
 	$(SUDO) apt-get update -qq
-	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $(ROS1_DEBS) $(BROWSER_DEBS)
+	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $(ROS1_DEBS) $(BROWSER_DEBS) $(TERMINAL_DEBS)
 
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py
@@ -92,8 +93,10 @@ $(RUNS)/%/measurements/calibration.csv: $(RUNS)/%/model.yaml $(if $(DATA),$(DATA
 $(RUNS)/%/measurements/verification.csv: $(RUNS)/%/model.yaml $(if $(VDATA),$(VDATA),$(RUNS)/%/selection-verification.csv)
 	$(if $(VDATA),$(CALIB) measure $(RUNS)/$* --driver csv --set verification --file $(VDATA) $(MAPARG),$(CALIB) measure $(RUNS)/$* --driver sim --set verification --restart $(SIM_ARGS))
 
+# ARGS_FILE's options reach calib through xargs, which splits (and unquotes) them without a
+# shell: a data folder never executes anything (`; touch x` is an argument calib refuses).
 $(RUNS)/%/identified.yaml: $(RUNS)/%/measurements/calibration.csv $(ARGS_FILE)
-	$(CALIB) identify $(RUNS)/$* $(IDENTIFY_ARGS)
+	$(if $(ARGS_FILE),xargs $(CALIB) identify $(RUNS)/$* $(IDENTIFY_ARGS) < $(ARGS_FILE),$(CALIB) identify $(RUNS)/$* $(IDENTIFY_ARGS))
 
 $(RUNS)/%/verification.yaml: $(RUNS)/%/identified.yaml $(RUNS)/%/measurements/verification.csv
 	$(CALIB) verify $(RUNS)/$*
@@ -103,15 +106,21 @@ $(RUNS)/%/calibrated.urdf: $(RUNS)/%/identified.yaml $(RUNS)/%/verification.yaml
 
 .SECONDARY:  # keep the intermediate artifacts
 
-all-runs: $(addprefix batch-,$(RUN_NAMES))
+# Cell folder names go into command lines: refuse any with a character a shell would read.
+SHELL_CHARS := ; & | < > ( ) $$ ` ' " \ * ? [ ] { } ! ~ \#
+UNSAFE_NAMES := $(strip $(foreach n,$(RUN_NAMES),$(if $(strip $(foreach c,$(SHELL_CHARS),$(findstring $(c),$(n)))),$(n))))
+
+all-runs: $(if $(UNSAFE_NAMES),unsafe-names,$(addprefix batch-,$(RUN_NAMES)))
+
+unsafe-names:
+	$(error cell folders $(UNSAFE_NAMES) in $(CELLS_DIR) have characters a shell reads; rename them (letters, digits, _ . + -))
 
 batch-%: | $(STAMP)
 	$(MAKE) --no-print-directory $(RUNS)/$*/calibrated.urdf CELL=$(CELLS_DIR)/$*/cell.yaml \
 	  $(if $(wildcard $(CELLS_DIR)/$*/calibration.csv),DATA=$(CELLS_DIR)/$*/calibration.csv) \
 	  $(if $(wildcard $(CELLS_DIR)/$*/verification.csv),VDATA=$(CELLS_DIR)/$*/verification.csv) \
 	  $(if $(wildcard $(CELLS_DIR)/$*/map.yaml),MAP=$(CELLS_DIR)/$*/map.yaml) \
-	  $(if $(wildcard $(CELLS_DIR)/$*/identify.args),ARGS_FILE=$(CELLS_DIR)/$*/identify.args \
-	    IDENTIFY_ARGS="$(shell cat $(CELLS_DIR)/$*/identify.args)")
+	  $(if $(wildcard $(CELLS_DIR)/$*/identify.args),ARGS_FILE=$(CELLS_DIR)/$*/identify.args)
 
 clean:
 	rm -rf runs .pytest_cache

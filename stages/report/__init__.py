@@ -20,6 +20,7 @@ from calibcli import __version__
 from calibcli.artifacts import atomic_write_text
 from calibcli.errors import CalibError
 from calibcli.run import MODEL, report_path
+from calibcli.runlock import writes_run
 
 from .choice import section_model_choice
 from .html import e, note
@@ -48,7 +49,7 @@ class ReportResult:
 
 def render(p: Page, t0: float) -> str:
     model = p.data.doc(MODEL)
-    title_robot = robot_name(p.run, model) or ((model or {}).get("cell") or {}).get("name") or p.run.name
+    title_robot = robot_name(p.run, model) or (model.cell_name if model else None) or p.run.name
     body = [section_summary(p), section_problems(p), section_cell(p), section_measured(p), section_parameters(p),
             section_model_choice(p), section_residuals(p), section_verification(p), section_outliers(p)]
     body.append(section_timing(p, time.perf_counter() - t0))
@@ -69,6 +70,7 @@ def render(p: Page, t0: float) -> str:
             f"Figures are the PNG files next to this page.</footer></main></body></html>\n")
 
 
+@writes_run("report")
 def run_report(run: Path, plots: bool = True) -> ReportResult:
     """Write RUN/report/index.html (+ report/*.png) from whatever artifacts RUN holds."""
     t0 = time.perf_counter()
