@@ -20,11 +20,12 @@ import time
 from typing import Any
 
 TRUTH = "/sim_arm/true_joints"
-def _rospy() -> Any:
-    from .ros1_bridge import import_rospy
+def import_rospy() -> Any:
+    """rospy for calib's own Python (ros1_bridge.import_rospy), SystemExit with the fix when it is missing."""
+    from . import ros1_bridge
 
     try:
-        return import_rospy()
+        return ros1_bridge.import_rospy()
     except RuntimeError as exc:
         raise SystemExit(f"ros1_sim: {exc}") from None
 
@@ -86,7 +87,7 @@ class Arm:
                 break
 
     def run(self) -> None:
-        rospy = _rospy()
+        rospy = import_rospy()
         from sensor_msgs.msg import JointState
         from trajectory_msgs.msg import JointTrajectory
 
@@ -182,7 +183,7 @@ class Mocap:
             self.q = self.np.array([msg.position[index[j]] for j in self.joints], float)
 
     def run(self) -> None:
-        rospy = _rospy()
+        rospy = import_rospy()
         from geometry_msgs.msg import Point, PointStamped, PoseStamped
         from sensor_msgs.msg import JointState
         from visualization_msgs.msg import Marker, MarkerArray
