@@ -9,11 +9,14 @@ from pathlib import Path
 
 import numpy as np
 
-from calibcli.artifacts import input_path, sha256_file, write_yaml
+from calibcli.artifacts import input_path, read_yaml, sha256_file, write_yaml
 from calibcli.calibrated import CalibratedRobot, load_calibrated
 from calibcli.errors import CalibError
 from calibcli.exports import FORMATS, ExportOptions, Geometry, geometry
-from calibcli.run import CORRECTIONS, IDENTIFIED, MODEL, load_context, measurement_path
+from calibcli.outputs import check_output
+from calibcli.plausibility import check_exportable
+from calibcli.run import CORRECTIONS, IDENTIFIED, MODEL, VERIFICATION, load_context, measurement_path
+from calibcli.runlock import writes_run
 from calibcli.se3 import exp6, matrix_to_rpy
 
 
@@ -91,9 +94,13 @@ def _require_tracker(run: Path) -> None:
                          "points and distances only), so there is no tracker transform to export", run / IDENTIFIED)
 
 
+@writes_run("export-urdf")
 def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, fmt: str = "urdf",
-               tracker_frame: str = "tracker") -> ExportResult:
-    """Write RUN/<the format's file> (or `out`) and RUN/corrections.yaml."""
+               tracker_frame: str = "tracker", force: bool = False) -> ExportResult:
+    """Write RUN/<the format's file> (or `out`) and RUN/corrections.yaml.
+
+    A model identify or verify flagged as physically implausible is refused unless `force`.
+    """
     if fmt not in FORMATS:
         raise CalibError(f"unknown export format '{fmt}'; use one of {', '.join(FORMATS)}", None, "--format")
     spec = FORMATS[fmt]
@@ -101,10 +108,15 @@ def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, fm
         raise CalibError(f"is a folder; give the file to write (e.g. {out / spec.file})", out, "--out")
     ctx = load_context(run)
     robot = load_calibrated(ctx)
+    if not force:
+        verification = run / VERIFICATION
+        check_exportable(run, read_yaml(run / IDENTIFIED, "calib/identified", f"calib identify {run}"),
+                         read_yaml(verification, "calib/verification", f"calib verify {run}", check_inputs=False)
+                         if verification.is_file() else None)
     if fmt == "tf":
         _require_tracker(run)
     geo = geometry(robot)
-    path = out or run / spec.file
+    path = check_output(out, run, run / spec.file) if out else run / spec.file
     inputs = {"model": run / MODEL, "identified": run / IDENTIFIED}
     messages = spec.write(geo, path, inputs, spec.schema, ExportOptions(tracker_root, tracker_frame))
     messages = messages + left_out_messages(robot, geo, run, fmt)

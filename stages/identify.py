@@ -18,8 +18,10 @@ from calibcli.kinds import Campaign
 from calibcli.kinds.rows import measured_campaign, row_sigma
 from calibcli.measurements import MeasurementSet, load_measurements
 from calibcli.model_choice import MARGIN, WITHIN, Candidate, Choice, Geometry, choose_model
+from calibcli.plausibility import fail_if, fit_problems, record
 from calibcli.point_transfer import transfer
 from calibcli.run import IDENTIFIED, MODEL, RunContext, load_context, measurement_path
+from calibcli.runlock import writes_run
 from calibcli.se3 import exp6, matrix_to_rpy
 from calibcli.solvers import make_solver
 from calibcli.terms import PLACEMENTS, joint_inputs, joint_terms, model_name, model_terms, select_groups
@@ -140,6 +142,9 @@ def setup(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions, inputs: 
         candidates = candidate_parameters(ctx, campaign, opts)
     except ValueError as exc:
         raise CalibError(str(exc)) from None
+    if not candidates:
+        given = " ".join(f"--{k} {','.join(v)}" for k, v in (("fix", opts.fix), ("free", opts.free)) if v)
+        raise CalibError(f"{given or 'the model'} leaves no parameter to estimate: fix fewer groups")
     _check_data(ctx, data, campaign, len(candidates))
     model, theta, own = campaign.start(ctx.model, ctx.model.zero_theta(np.nan_to_num(ctx.nominal_markers())))
     params = list(model.parameters) + campaign.unknowns
@@ -294,6 +299,7 @@ def solve(ctx: RunContext, data: MeasurementSet, opts: IdentifyOptions, problem:
     return IdentifyResult(ctx.run / IDENTIFIED, doc, theta, T_final, free, own)
 
 
+@writes_run("identify")
 def run_identify(run: Path, opts: IdentifyOptions = IdentifyOptions()) -> IdentifyResult:
     """Read RUN's model and calibration measurements, identify, write RUN/identified.yaml."""
     ctx = load_context(run)
@@ -301,5 +307,8 @@ def run_identify(run: Path, opts: IdentifyOptions = IdentifyOptions()) -> Identi
     data = load_measurements(mpath, list(ctx.model.joint_names), list(ctx.model.marker_names),
                              rerun=f"calib measure {run}")
     result = identify(ctx, data, opts)
+    problems = fit_problems(result.doc, ctx.cell.tracker_noise)
+    result.doc["plausibility"] = record(problems)
     write_yaml(result.path, "calib/identified", result.doc, {"model": run / MODEL, "measurements": mpath})
+    fail_if(problems, result.path, "the fit")  # written (to look at), then exit 1
     return result

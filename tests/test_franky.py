@@ -252,7 +252,11 @@ def test_tracker_on_ros_topics(tmp_path):
     try:
         graph.master()
         cell = SimCell(run, "--ros-topics", "/fr3_mocap", env=graph.env)
-        graph.wait_topics([f"/fr3_mocap/{m}" for m in names])
+        try:
+            graph.wait_topics([f"/fr3_mocap/{m}" for m in names])
+        except RuntimeError as exc:
+            cell.stop()
+            raise AssertionError(f"{exc}; the simulated cell said: {cell.proc.stderr.read()[-2000:]}") from None
         argv = cell.bridge("--allow-unchecked-moves").replace("{python}", sys.executable).replace("{run}", str(run))
         p = subprocess.Popen(argv.split(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True, start_new_session=True, env=graph.env)
@@ -297,3 +301,16 @@ def test_tracker_on_ros_topics(tmp_path):
         if cell is not None:
             cell.stop()
         graph.close()
+
+
+def test_mocap_average_drops_glitches_and_sparse_markers():
+    """The simulated mocap's frames are averaged as the ROS tracker's: glitches out, too few samples blank."""
+    from calibcli.bridges.trackers import average
+
+    rng = np.random.default_rng(0)
+    good = rng.normal([0.1, 0.2, 0.3], 1e-4, (40, 3))
+    frames = {"m1": [*good.tolist(), [0.15, 0.2, 0.3]], "m2": good[:3].tolist(), "m3": []}
+    r = average(frames, ["m1", "m2", "m3"], min_samples=5)
+    assert np.allclose(r.markers["m1"], good.mean(axis=0), atol=1e-9)  # the 5 cm glitch is dropped
+    assert abs(r.std["m1"] - 1e-4) < 3e-5
+    assert r.markers["m2"] is None and r.markers["m3"] is None and r.std["m2"] is None

@@ -26,6 +26,8 @@ def command(
                                       "(predictions in the tracker frame), or keep the robot's own root with "
                                       "the tracker as a child link (for simulators and MoveIt)."),
     tracker_frame: str = typer.Option("tracker", "--tracker-frame", help="tf: the tracker's frame name."),
+    force: bool = typer.Option(False, "--force", help="Export even a model identify or verify flagged as "
+                               "physically implausible."),
 ) -> None:
     """Write the calibrated geometry where its consumer reads it (default: a URDF) and corrections.yaml."""
     from stages.export_urdf import run_export
@@ -33,14 +35,10 @@ def command(
 
     run = ensure_model(run, cell)
 
-    res = run_export(run, out, tracker_root, fmt, tracker_frame)
-    rows = []
-    for j in res.doc["joints"]:
-        d = j["delta"]
-        t = 1e3 * (d["tx"] ** 2 + d["ty"] ** 2 + d["tz"] ** 2) ** 0.5
-        r = 1e3 * (d["rx"] ** 2 + d["ry"] ** 2 + d["rz"] ** 2) ** 0.5
-        off = f"{1e3 * j['offset']:.3f}" if "offset" in j else ""
-        rows.append([j["joint"], f"{t:.3f}", f"{r:.3f}", off])
+    res = run_export(run, out, tracker_root, fmt, tracker_frame, force)
+    from ..artifacts.corrections import Corrections
+
+    rows = Corrections.read(res.corrections, check_inputs=False).joint_rows()
     print_table(f"{res.path}  (+ {res.corrections})", ["joint", "|dt| (mm)", "|dr| (mrad)", "offset (mrad or mm)"], rows)
     for line in res.messages:
         typer.echo(line)
