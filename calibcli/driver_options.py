@@ -178,6 +178,8 @@ class ExecOptions(DriverOptions):
     """--driver exec: the bridge command and its time-outs (also measure.exec in cell.yaml)."""
 
     SECTION: ClassVar[str | None] = "exec"
+    # the command only from the command line: a cell may come from someone else (see ExecDriver)
+    CELL_KEYS: ClassVar[tuple[str, ...] | None] = ("timeout", "settle_timeout", "max_std", "start_timeout")
 
     command: str | list | None = None  # the bridge process ({run}, {set}, {python} filled in)
     timeout: float = 30.0  # [s] for move_to and reads
@@ -190,6 +192,4 @@ class ExecOptions(DriverOptions):
 class RosOptions(ExecOptions):
     """--driver ros: the exec driver's settings, read from measure.ros."""
 
-    SECTION: ClassVar[str | None] = "ros"
-    CELL_KEYS: ClassVar[tuple[str, ...] | None] = ("timeout", "settle_timeout", "max_std", "start_timeout")
-    # (measure.ros.command is the robot's command topic, not the bridge process)
+    SECTION: ClassVar[str | None] = "ros"  # (measure.ros.command is the robot's command topic)

@@ -1,8 +1,8 @@
 """The one reader of user CSV files with joint values (imports, --poses, predict's --file).
 
 Columns `q_<joint>` or the bare joint name (or mapped ones), radians or metres; rows are named by
-their line in the file (line 1 = the column names). Values past a joint's limits beyond a small
-tolerance are refused, with a hint when the column looks like degrees or millimetres.
+their line in the file (line 1 = the column names). The values pass reading_checks'
+check_joint_values (limits, degrees, millimetres), like every driver's readings.
 """
 
 from __future__ import annotations
@@ -13,9 +13,7 @@ from typing import Any
 import numpy as np
 
 from .errors import CalibError
-
-LIMIT_TOL_ABS = 1e-3  # [rad or m] values this far past a limit are accepted (real data sits on limits)
-LIMIT_TOL_REL = 0.005  # ... or this fraction of the joint range, whichever is larger
+from .reading_checks import check_joint_values
 
 
 def read_table(path: Path, what: str, comment: str | None = "#"):
@@ -45,10 +43,14 @@ def _short_row(path: Path, width: int, comment: str | None) -> tuple[int, int] |
 
     with open(path, newline="", encoding="utf-8") as f:
         reader = csv.reader(line for line in f if not (comment and line.startswith(comment)))
-        next(reader, None)
-        for fields in reader:
-            if fields and len(fields) < width:
-                return reader.line_num, len(fields)
+        try:
+            next(reader, None)
+            for fields in reader:
+                if fields and len(fields) < width:
+                    return reader.line_num, len(fields)
+        except csv.Error as exc:  # e.g. a field over the csv module's size limit
+            raise CalibError(f"cannot be read as CSV ({exc}); a field this long is not a measurement",
+                             path, f"line {reader.line_num + 1}") from None
     return None
 
 
@@ -89,35 +91,11 @@ def numbers(frame, col: str, path: Path, allow_blank: bool, need: str) -> np.nda
     return values
 
 
-def check_joint_values(Q: np.ndarray, model: Any, path: Path, rows: list[str], columns: list[str]) -> None:
-    """Refuse values past the limits (beyond a small tolerance) or that look like degrees."""
-    m = model
-    for j in range(m.n_joints):
-        if not m.is_bounded(j):  # a continuous joint may read any angle
-            continue
-        lo, hi = m.lower[j], m.upper[j]
-        tol = max(LIMIT_TOL_ABS, LIMIT_TOL_REL * (hi - lo))
-        bad = np.flatnonzero((Q[:, j] < lo - tol) | (Q[:, j] > hi + tol))
-        if len(bad) == 0:
-            continue
-        i = bad[0]
-        v = Q[i, j]
-        units = 2 * len(bad) > len(Q)  # other units: most of the column is out of range, not a few values
-        if units and m.joint_types[j] == "revolute" and np.all(np.abs(Q[:, j]) <= 360.0) and \
-                np.all((np.radians(Q[:, j]) >= lo - tol) & (np.radians(Q[:, j]) <= hi + tol)):
-            hint = "it looks like degrees: give radians"
-        elif units and m.joint_types[j] == "prismatic" and np.all(Q[:, j] / 1000.0 <= hi + tol):
-            hint = "it looks like millimetres: give metres"
-        else:
-            hint = f"outside the joint range [{lo:.6g}, {hi:.6g}]; check the column or the cell's joint range"
-        raise CalibError(f"value {v:.6g}: {hint}", path, f"row {rows[i]}, column {columns[j]}")
-
-
-def read_joints(path: Path, model: Any, what: str = "joint"):
-    """A file of joint values -> (frame, Q (N, n), columns, row names), every value checked."""
+def read_joints(path: Path, ctx: Any, what: str = "joint"):
+    """A file of joint values -> (frame, Q (N, n), columns, row names), every value checked (ctx: the run)."""
     frame = read_table(path, what)
-    cols = joint_columns(frame, list(model.joint_names), Path(path))
+    cols = joint_columns(frame, list(ctx.model.joint_names), Path(path))
     Q = np.stack([numbers(frame, c, Path(path), False, "every row needs finite joint values") for c in cols], axis=1)
     rows = row_names(frame)
-    check_joint_values(Q, model, Path(path), rows, cols)
+    check_joint_values(Q, ctx, Path(path), rows, cols)
     return frame, Q, cols, rows

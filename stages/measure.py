@@ -10,13 +10,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from calibcli.artifacts import temp_beside
 from calibcli.driver_options import DriverOptions, driver_options
 from calibcli.drivers import PlannedPose, load_driver
 from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementLog, measurement_header
 from calibcli.plan import load_plan, selection_plan
 from calibcli.progress import task
+from calibcli.reading_checks import check_reading, check_readings
 from calibcli.run import MODEL, RunContext, load_context, measurement_path
+from calibcli.runlock import writes_run
 
 log = logging.getLogger(__name__)
 
@@ -46,9 +49,14 @@ def _remaining(plan: list[PlannedPose], done: dict[str, str]) -> list[PlannedPos
     return out
 
 
+@writes_run("measure")
 def run_measure(run: Path, driver: str, set_name: str = "calibration", options: dict[str, Any] | None = None,
                 poses: int | None = None, seed: int = 0, restart: bool = False, retries: int = 1) -> MeasureResult:
-    """Measure a set of poses into RUN/measurements/<set>.csv (resuming an interrupted campaign)."""
+    """Measure a set of poses into RUN/measurements/<set>.csv (resuming an interrupted campaign).
+
+    Everything is checked before the file is touched; with restart the old campaign stays until
+    the first new row exists. Every reading passes reading_checks before it is stored.
+    """
     t0 = time.time()
     ctx = load_context(run)
     out = measurement_path(run, set_name)
@@ -78,12 +86,14 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
     drv.resume_from(mlog.last_q, mlog.last_dir)
     skipped = len(plan) - len(todo)
     measured = 0
+    source = drv.source()
     try:
         with task(f"measure {set_name} ({driver})", len(plan)) as advance:
             advance(skipped)
             for attempt in range(1 + max(0, retries)):
                 failed: list[PlannedPose] = []
                 for reading in drv.readings(todo):
+                    check_reading(ctx, reading, source)
                     mlog.append(reading)
                     if reading.kind == "measure":
                         measured += 1
@@ -95,6 +105,7 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
                     break
                 todo = failed
     finally:
+        mlog.close()
         drv.close()
     counts = Counter(s for p, s in mlog.done.items() if s != "approach")
     return MeasureResult(out, dict(counts), measured, skipped, time.time() - t0, driver)
@@ -104,21 +115,29 @@ def _import(ctx: RunContext, cls, set_name: str, options: DriverOptions, out: Pa
     """Importers read a whole file: the measurement file is replaced in one atomic step."""
     joints, markers = list(ctx.model.joint_names), list(ctx.model.marker_names)
     drv = cls(ctx, set_name, options)
-    tmp = out.with_name(f".{out.name}.import.tmp")
+    for stale in out.parent.glob(f".{out.name}*.import.tmp"):  # left by a killed import (the run is locked)
+        stale.unlink(missing_ok=True)
+    tmp = temp_beside(out, ".import.tmp")
+    mlog = None
     try:
         source = getattr(options, "file", None)
         inputs = {"model": ctx.run / MODEL} | ({"source": source} if source and source.is_file() else {})
         header = measurement_header(out, cls.name, set_name, inputs,
                                     {"plan": {"source": "import"}, "joints": joints, "markers": markers} | drv.meta())
-        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True, points=not ctx.cell.fixed_points.empty)
-        n = 0
-        for reading in drv.readings([]):
+        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True, points=not ctx.cell.fixed_points.empty,
+                                   sync=False)
+        readings = list(drv.readings([]))  # an importer holds its whole file anyway: check it at once
+        check_readings(ctx, readings, drv.source())
+        for reading in readings:
             mlog.append(reading)
-            n += 1
+        n = len(readings)
         if n == 0:
             raise CalibError("holds no measurement rows", source or out)
+        mlog.close()  # one fsync for the whole file
         os.replace(tmp, out)
     finally:
+        if mlog is not None:
+            mlog.close()
         tmp.unlink(missing_ok=True)
         drv.close()
     return MeasureResult(out, dict(Counter(mlog.done.values())), n, 0, time.time() - t0, cls.name)

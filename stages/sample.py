@@ -28,6 +28,7 @@ from calibcli.collision import (
 )
 from calibcli.errors import CalibError
 from calibcli.run import MODEL, SAMPLES, SAMPLES_FIGURE, RunContext, load_context, report_path
+from calibcli.runlock import writes_run
 from calibcli.workspace import facing_mask, parse_workspace, region_mask
 
 log = logging.getLogger(__name__)
@@ -116,6 +117,7 @@ def sample_ids(n: int) -> list[str]:
     return [f"s{i:0{width}d}" for i in range(n)]
 
 
+@writes_run("sample")
 def run_sample(run: Path, per_joint: int | dict[str, int] | None = None, random: int | None = None,
                seed: int | None = None, margin: float | None = None,
                ranges: dict[str, tuple[float, float]] | None = None, threads: int | None = None,
@@ -335,9 +337,13 @@ def plot_samples(path: Path, ctx: RunContext, scene: CollisionScene, Q: np.ndarr
         lims = np.array([a.get_xlim3d(), a.get_ylim3d(), a.get_zlim3d()])
         a.set_box_aspect(lims[:, 1] - lims[:, 0])  # equal scale on every axis: the cell undistorted
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    from calibcli.artifacts import temp_beside
+
+    tmp = temp_beside(path, ".tmp.png")
+    try:
+        fig.savefig(tmp, dpi=110)
+        tmp.replace(path)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
     return path

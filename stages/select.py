@@ -27,6 +27,7 @@ from calibcli.errors import CalibError
 from calibcli.joint_csv import read_joints
 from calibcli.observability import O1, criterion, jacobian_blocks, make_design
 from calibcli.run import MODEL, SAMPLES, SELECTION, RunContext, load_context, selection_path
+from calibcli.runlock import writes_run
 from calibcli.search import method, random_baseline
 from calibcli.travel import METRICS, approach_poses, order_poses, travel
 
@@ -67,7 +68,7 @@ def load_samples(run: Path, ctx: RunContext) -> tuple[dict, list[str], np.ndarra
 
 def read_poses_file(path: Path, ctx: RunContext) -> np.ndarray:
     """User poses: a CSV with q_<joint> (or <joint>) columns, one pose per row, radians/metres."""
-    return read_joints(Path(path), ctx.model, "poses")[1]
+    return read_joints(Path(path), ctx, "poses")[1]
 
 
 def _scene(ctx: RunContext, margin: float):
@@ -85,6 +86,7 @@ def _free(scene, Q: np.ndarray) -> np.ndarray:
     return ~colliding(scene, scene.self_pairs + scene.env_pairs, Qp, default_threads())
 
 
+@writes_run("select")
 def run_select(run: Path, count: int | None = None, method_name: str = "greedy", criterion_name: str = "O1",
                iterations: int = DEFAULT_ITERATIONS, seed: int = 0, set_name: str = "calibration",
                poses_file: Path | None = None, candidates: int = DEFAULT_CANDIDATES, approach: bool = False,

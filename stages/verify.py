@@ -12,6 +12,7 @@ from calibcli.artifacts import write_yaml
 from calibcli.calibrated import CalibratedRobot, load_calibrated
 from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementSet, load_measurements
+from calibcli.plausibility import fail_if, record, verification_problems
 from calibcli.plots import plot_errors
 from calibcli.registration import register
 from calibcli.run import (
@@ -25,6 +26,7 @@ from calibcli.run import (
     measurement_path,
     report_path,
 )
+from calibcli.runlock import writes_run
 from calibcli.se3 import inverse
 
 
@@ -77,6 +79,7 @@ def evaluate(ctx: RunContext, cal: CalibratedRobot, data: MeasurementSet, reregi
             "per_marker": per_marker, "per_pose": per_pose}
 
 
+@writes_run("verify")
 def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> VerifyResult:
     """Compare nominal and calibrated predictions with the verification measurements."""
     t0 = time.perf_counter()
@@ -105,8 +108,11 @@ def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> Verify
         doc["fixed_points"], cal_path = _fixed_points(ctx, cal, data, plot)
         if cal_path is not None:
             inputs["calibration"] = cal_path
+    problems = verification_problems(doc)
+    doc["plausibility"] = record(problems)
     doc["timing"] = {"seconds": round(time.perf_counter() - t0, 4)}
     path = write_yaml(run / VERIFICATION, "calib/verification", doc, inputs)
+    fail_if(problems, path, "the verification")
     return VerifyResult(path, doc, png)
 
 

@@ -26,6 +26,8 @@ def command(
                                       "(predictions in the tracker frame), or keep the robot's own root with "
                                       "the tracker as a child link (for simulators and MoveIt)."),
     tracker_frame: str = typer.Option("tracker", "--tracker-frame", help="tf: the tracker's frame name."),
+    force: bool = typer.Option(False, "--force", help="Export even a model identify or verify flagged as "
+                               "physically implausible."),
 ) -> None:
     """Write the calibrated geometry where its consumer reads it (default: a URDF) and corrections.yaml."""
     from stages.export_urdf import run_export
@@ -33,7 +35,7 @@ def command(
 
     run = ensure_model(run, cell)
 
-    res = run_export(run, out, tracker_root, fmt, tracker_frame)
+    res = run_export(run, out, tracker_root, fmt, tracker_frame, force)
     from ..artifacts.corrections import Corrections
 
     rows = Corrections.read(res.corrections, check_inputs=False).joint_rows()

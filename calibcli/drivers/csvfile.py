@@ -20,10 +20,14 @@ import numpy as np
 
 from ..driver_options import CsvOptions
 from ..errors import CalibError
-from ..joint_csv import check_joint_values, joint_columns, read_table, row_names
+from ..joint_csv import joint_columns, read_table, row_names
 from ..joint_csv import numbers as column_numbers
 from ..measurements import Reading
+from ..reading_checks import check_joint_values, check_marker_values
 from .base import Driver, PlannedPose
+
+__all__ = ["CsvDriver", "check_joint_values", "check_map"]
+
 
 MAP_FIELDS = {"pose": str, "time": str, "joints": dict, "markers": dict, "std": dict, "scale": dict}
 
@@ -67,20 +71,20 @@ class CsvDriver(Driver):
         self.path = Path(options.file)
         self.map: dict[str, Any] = {}
         if options.map:
-            import yaml
+            from ..textfiles import load_yaml_file
 
             mp = Path(options.map)
             if not mp.is_file():
                 raise CalibError("column map not found", mp)
-            try:
-                self.map = yaml.safe_load(mp.read_text(encoding="utf-8")) or {}
-            except yaml.YAMLError as exc:
-                raise CalibError(f"not valid YAML ({getattr(exc, 'problem', exc)})", mp) from None
+            self.map = load_yaml_file(mp, "column map", max_nodes=100_000) or {}
             check_map(self.map, mp)
             self.map_path = mp
 
     def meta(self) -> dict[str, Any]:
         return {"source": self.path.name, "map": self.map}
+
+    def source(self) -> str:
+        return str(self.path)
 
     def readings(self, plan: list[PlannedPose]) -> Iterator[Reading]:
         frame = read_table(self.path, "measurement", comment=None)
@@ -116,24 +120,16 @@ class CsvDriver(Driver):
             return column_numbers(frame, col, self.path, allow_blank, need)
 
         Q = np.stack([numbers(c, False, "every pose needs finite joint values") for c in jcols], axis=1)
-        check_joint_values(Q, m, self.path, rows, jcols)
+        check_joint_values(Q, self.ctx, self.path, rows, jcols)
         length_scale = float((self.map.get("scale") or {}).get("length", 1.0))
         P = np.stack([np.stack([numbers(c, True, "give the coordinate in metres, or leave it blank when the marker "
                                         "was not seen") for c in cols], axis=1) for cols in mcols], axis=1) * length_scale
-        partial = np.isnan(P).any(axis=2) & ~np.isnan(P).all(axis=2)
-        if partial.any():
-            i, k = np.argwhere(partial)[0]
-            col = next(c for c, v in zip(mcols[k], P[i, k]) if np.isnan(v))
-            raise CalibError(f"marker {m.marker_names[k]} has some coordinates blank; leave all three blank "
-                             "when it was not seen", self.path, f"row {rows[i]}, column {col}")
+        check_marker_values(P, list(m.marker_names), self.path, rows, mcols)
         lost = np.isnan(P[..., 0]).all(axis=1)
         if lost.any():
             i = int(np.argmax(lost))
             raise CalibError("no marker was seen in this row; remove the row or fill in the markers",
                              self.path, f"row {rows[i]}")
-        if np.nanmax(np.abs(P)) > 50.0:
-            raise CalibError(f"marker coordinates up to {np.nanmax(np.abs(P)):.4g}: give metres (or set "
-                             "scale.length in the map)", self.path)
         std = None
         spec = self.map.get("std")
         if spec:

@@ -20,8 +20,8 @@ import numpy as np
 
 from ..driver_options import MukcaOptions
 from ..errors import CalibError
-from ..joint_csv import check_joint_values
 from ..measurements import Reading
+from ..reading_checks import check_joint_values
 from .base import Driver, PlannedPose
 
 SOCKET_FILE = re.compile(r"^(hole_\d+)\.csv$")
@@ -118,7 +118,7 @@ class MukcaDriver(Driver):
                                      "with points [hole_0, hole_1] (and their distance) under `artefacts` in "
                                      "cell.yaml; see docs/cell.md", f)
                 Q = read_joint_file(f, model.n_joints)
-                check_joint_values(Q, self.ctx.model, f, [str(i + 1) for i in range(len(Q))],
+                check_joint_values(Q, self.ctx, f, [str(i + 1) for i in range(len(Q))],
                                    [f"{i + 1} ({j})" for i, j in enumerate(model.joint_names)])
                 batches.append((point, Q))
         for point, Q in batches:
