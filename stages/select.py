@@ -90,7 +90,8 @@ def _free(scene, Q: np.ndarray) -> np.ndarray:
 def run_select(run: Path, count: int | None = None, method_name: str = "greedy", criterion_name: str = "O1",
                iterations: int = DEFAULT_ITERATIONS, seed: int = 0, set_name: str = "calibration",
                poses_file: Path | None = None, candidates: int = DEFAULT_CANDIDATES, approach: bool = False,
-               approach_step: float = 0.05, approach_direction: str = "+", metric: str = "l1") -> SelectResult:
+               approach_step: float = 0.05, approach_direction: str = "+", metric: str = "l1",
+               method_settings: dict[str, str] | None = None) -> SelectResult:
     """Choose, order and write the calibration (or verification) poses of RUN."""
     import pandas as pd
 
@@ -112,7 +113,7 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
     header, ids, Q = load_samples(run, ctx)
     n_ident = len(ctx.identifiable)
     crit = criterion(criterion_name)
-    meth = method(method_name) if set_name == "calibration" else None
+    meth = method(method_name, method_settings) if set_name == "calibration" else None
     if count is not None and count < 1:
         raise CalibError(f"--count must be positive, got {count}", None, "--count")
     inputs = {"model": run / MODEL, "samples": run / SAMPLES}
@@ -236,6 +237,8 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
                    "saved": (1 - after / before) if before > 0 else 0.0, "with_approach": with_approach},
         "approach": approach_meta,
     }
+    if meth is not None and method_settings:  # --method-option: what the search ran with
+        meta["method_settings"] = {k: getattr(meth, k) for k in method_settings}
     if "log_det" in meta_extra:
         meta["index"]["log_det"] = meta_extra.pop("log_det")
     if result is not None:

@@ -31,6 +31,7 @@ class Selection(Artifact):
     iterations: dict[str, int] | None
     travel: dict[str, Any]
     approach: dict[str, Any]
+    method_settings: dict[str, Any] | None = None  # --method-option values the search ran with
     candidates: dict[str, int] | None = None
     evaluations: int | None = None
     timing: dict[str, float] | None = None

@@ -20,6 +20,9 @@ def command(
     method: str = typer.Option("greedy", help="greedy (DETMAX exchange), anneal, genetic or random."),
     criterion: str = typer.Option("O1", help="Observability index: O1 (log det, recommended), O2, O3, O4, O5."),
     iterations: int = typer.Option(150, help="Iteration cap of the search method."),
+    method_option: list[str] = typer.Option([], "--method-option", "-o", help="A setting of the search method, "
+                                            "KEY=VALUE (repeatable): greedy restarts, scan, excursion, seed, sample; "
+                                            "genetic population, elite (docs/select.md)."),
     seed: int = typer.Option(0, help="Seed of the search and the random comparison draw."),
     set_name: str = typer.Option("calibration", "--set", help="calibration, or verification (random poses "
                                  "not in the calibration set, or --poses FILE)."),
@@ -39,6 +42,8 @@ def command(
     from stages.model import ensure_model
     from stages.select import run_select
 
+    from ..search import parse_settings
+
     run = ensure_model(run, cell)
     if add is not None:
         from stages.select_add import run_add
@@ -54,7 +59,8 @@ def command(
 
     res = run_select(run, count=count, method_name=method, criterion_name=criterion, iterations=iterations,
                      seed=seed, set_name=set_name, poses_file=poses, candidates=candidates, approach=approach,
-                     approach_step=approach_step, approach_direction=approach_direction, metric=travel_metric)
+                     approach_step=approach_step, approach_direction=approach_direction, metric=travel_metric,
+                     method_settings=parse_settings(method_option))
     from ..artifacts.selection import Selection
 
     rows = Selection.read(res.path, check_inputs=False).summary_rows()
