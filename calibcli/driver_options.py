@@ -20,7 +20,7 @@ from .errors import CalibError
 from .sim_settings import TruthSettings
 
 if TYPE_CHECKING:
-    from .plan import PlannedPose
+    from .measure_plan import PlannedPose
 
 TRUTH = TruthSettings()  # the simulated robot's error defaults (written in sim_settings only)
 
@@ -46,7 +46,7 @@ class DriverOptions:
 def _types(cls: type) -> dict[str, Any]:
     import sys
 
-    from . import plan
+    from . import measure_plan as plan
 
     hints: dict[str, Any] = {}
     for klass in reversed(cls.__mro__):  # each class's annotations in its own module's names

@@ -14,8 +14,8 @@ from calibcli.artifacts import temp_beside
 from calibcli.driver_options import DriverOptions, driver_options
 from calibcli.drivers import PlannedPose, load_driver
 from calibcli.errors import CalibError
+from calibcli.measure_plan import load_plan, selection_plan
 from calibcli.measurements import MeasurementLog, measurement_header
-from calibcli.plan import load_plan, selection_plan
 from calibcli.progress import task
 from calibcli.reading_checks import check_reading, check_readings
 from calibcli.run import MODEL, RunContext, load_context, measurement_path

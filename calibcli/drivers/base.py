@@ -10,8 +10,8 @@ import numpy as np
 
 from ..driver_options import DriverOptions, driver_options
 from ..errors import CalibError
+from ..measure_plan import PlannedPose
 from ..measurements import Reading
-from ..plan import PlannedPose
 from ..run import RunContext
 
 BUILTIN = {
