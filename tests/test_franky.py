@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import queue
+import shutil
 import signal
 import subprocess
 import sys
@@ -109,10 +110,18 @@ def campaign(tmp_path_factory):
         cells[-1].stop()
 
 
-def test_unchecked_plan_is_refused(campaign):
+def test_unchecked_plan_is_refused(campaign, tmp_path):
+    """A plan whose selection.csv does not say its moves were collision-checked: refused at hello, one line."""
+    from calibcli.artifacts import csv_header_text, split_csv_header
+
     run, cells = campaign
     cell = cells[-1]
-    p = calib("measure", str(run), "--driver", "exec", "--command", cell.bridge(), check=False)
+    copy = tmp_path / "run"
+    shutil.copytree(run, copy, ignore=shutil.ignore_patterns("measurements", "sim_truth.yaml"))
+    header, body = split_csv_header((copy / "selection.csv").read_text())
+    header.pop("moves", None)  # a selection made without the move check (or before calib had one)
+    (copy / "selection.csv").write_text(csv_header_text(header) + body)
+    p = calib("measure", str(copy), "--driver", "exec", "--command", cell.bridge(), check=False)
     assert p.returncode == 1
     lines = [x for x in p.stderr.strip().splitlines() if x.strip()]
     assert len(lines) == 1 and "collision-checked" in lines[0] and "--allow-unchecked-moves" in lines[0], p.stderr
