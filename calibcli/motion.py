@@ -1,0 +1,289 @@
+"""Collision-checked straight joint-space moves between the poses of a plan, and via poses around
+the moves that collide.
+
+Drivers (franky, joint trajectory controllers, ur_rtde, calib's sim bridge) move in a straight
+line in joint space. A move is checked at configurations so close that no point of the robot
+moves more than `resolution` [m] between two checks: each joint's lever arm (the farthest any
+collision geometry below it can be from its axis, bounded through the link lengths and each
+geometry's bounding sphere) times its joint step bounds every point's displacement. With every
+check clear by the cell's margin, the robot keeps at least margin - resolution from itself and
+the obstacles all along the move (two bodies each within resolution / 2 of a checked pose).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .collision import CHUNK, CollisionScene, _geometry, default_threads, drop_pairs
+from .errors import CalibError
+
+VIA_CANDIDATES = 64  # collision-free samples tried as a single via pose, nearest first
+ROADMAP_NODES = 300  # samples nearest the move in the roadmap searched when no single via works
+ROADMAP_NEIGHBOURS = 12  # edges per roadmap node
+ROADMAP_ROUNDS = 200  # shortest-path searches (each checks the edges of its path) before giving up
+BATCH = 8  # via candidates checked per parallel call
+LEVELS = (16, 4, 1)  # moves are checked at every 16th configuration, then every 4th, then all
+
+
+def lever_arms(scene: CollisionScene, joint_types: tuple[str, ...], lower: np.ndarray,
+               upper: np.ndarray) -> np.ndarray:
+    """(n,) per calibrated joint: the most any robot point moves per unit of that joint [m/rad, m/m].
+
+    Revolute: the largest distance from the joint's origin of any collision geometry below it
+    (link translations along the chain, prismatic strokes, the geometry's placement and its
+    bounding-sphere radius, summed: the triangle inequality makes it an upper bound in every
+    configuration). Prismatic: 1 (every point below moves by the joint step).
+    """
+    pm, gm = scene.pin_model, scene.geom_model
+    stroke = np.zeros(pm.njoints)  # calibrated prismatic joints' largest extension; others sit at neutral
+    jids = []
+    for k, qi in enumerate(scene.q_index):
+        jid = next(j for j in range(1, pm.njoints) if pm.joints[j].idx_q == qi)
+        jids.append(jid)
+        if joint_types[k] == "prismatic":
+            stroke[jid] = max(abs(lower[k]), abs(upper[k]))
+    reach_of_geom = []
+    for g in scene.robot_geoms:
+        go = gm.geometryObjects[g]
+        shape = go.geometry
+        shape.computeLocalAABB()
+        centre = go.placement.translation + go.placement.rotation @ np.asarray(shape.aabb_center)
+        reach_of_geom.append((go.parentJoint, float(np.linalg.norm(centre) + shape.aabb_radius)))
+    out = np.zeros(len(jids))
+    for k, jid in enumerate(jids):
+        if joint_types[k] == "prismatic":
+            out[k] = 1.0
+            continue
+        best = 0.0
+        for parent, r in reach_of_geom:
+            length, j = r, parent
+            while j > jid:  # walk up from the geometry's joint to joint k
+                length += float(np.linalg.norm(pm.jointPlacements[j].translation)) + stroke[j]
+                j = pm.parents[j]
+            if j == jid:  # the geometry hangs below joint k
+                best = max(best, length)
+        out[k] = best
+    return out
+
+
+@dataclass
+class MoveChecker:
+    """Checks straight joint moves at a resolution bounding every robot point's motion."""
+
+    scene: CollisionScene
+    arms: np.ndarray  # (n,) lever arms [m per rad or m]
+    resolution: float  # [m] most any robot point moves between two checked configurations
+    threads: int = field(default_factory=default_threads)
+    checks: int = 0  # configurations checked so far
+    _pool: object = field(default=None, repr=False)
+
+    @property
+    def pairs(self) -> list[tuple[int, int]]:
+        return self.scene.self_pairs + self.scene.env_pairs
+
+    @property
+    def clearance(self) -> float:
+        """Clearance the checks guarantee along every move [m] (negative: none)."""
+        return self.scene.margin - self.resolution
+
+    def sweep(self, qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+        """Upper bound of how far any robot point moves on the straight move(s) qa -> qb [m]."""
+        return np.abs(np.asarray(qb) - np.asarray(qa)) @ self.arms
+
+    def interior(self, qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+        """The configurations checked strictly between qa and qb, (k, n); the ends are poses."""
+        steps = max(1, int(np.ceil(float(self.sweep(qa, qb)) / self.resolution)))
+        s = np.arange(1, steps)[:, None] / steps
+        return qa[None, :] + s * (qb - qa)[None, :]
+
+    def hits(self, Q: np.ndarray) -> np.ndarray:
+        """(N,) True where a configuration collides (self or environment, with the margin)."""
+        import pinocchio as pin
+
+        out = np.zeros(len(Q), dtype=bool)
+        if not len(Q) or not self.scene.has_robot_geometry or not self.pairs:
+            return out
+        if self._pool is None:
+            gm, gd = _geometry(self.scene, self.pairs)
+            self._pool = pin.GeometryPool(self.scene.pin_model, gm, max(1, self.threads))
+            self._pool.update(gd)
+        self.checks += len(Q)
+        Qpin = self.scene.to_pin(Q)
+        for start in range(0, len(Q), CHUNK):
+            block = np.asfortranarray(Qpin[:, start:start + CHUNK])
+            res = pin.computeCollisionsInParallel(max(1, self.threads), self._pool, block, True)
+            out[start:start + block.shape[1]] = np.asarray(res, dtype=bool).ravel()
+        return out
+
+    def free_moves(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """(M,) True where the straight move starts[m] -> ends[m] is free (ends not checked).
+
+        Every 16th configuration of all moves is checked first, then every 4th, then the rest,
+        each time only for the moves still free: the same configurations, fewer of them checked
+        for moves that collide.
+        """
+        starts, ends = np.atleast_2d(starts), np.atleast_2d(ends)
+        parts = [self.interior(a, b) for a, b in zip(starts, ends)]
+        free = np.ones(len(parts), dtype=bool)
+        done = [np.zeros(len(p), dtype=bool) for p in parts]
+        for level in LEVELS:
+            owner, chunks = [], []
+            for m, p in enumerate(parts):
+                if not free[m]:
+                    continue
+                take = (np.arange(len(p)) % level == level - 1) & ~done[m]
+                done[m] |= take
+                if take.any():
+                    chunks.append(p[take])
+                    owner.append(np.full(int(take.sum()), m))
+            if chunks:
+                owner_all = np.concatenate(owner)
+                free[owner_all[self.hits(np.concatenate(chunks))]] = False
+        return free
+
+    def free_path(self, path: np.ndarray) -> np.ndarray:
+        """(len(path) - 1,) True where the move from path[i] to path[i + 1] is free."""
+        path = np.asarray(path, float)
+        if len(path) < 2:
+            return np.ones(0, dtype=bool)
+        return self.free_moves(path[:-1], path[1:])
+
+    def vias(self, qa: np.ndarray, qb: np.ndarray, candidates: np.ndarray) -> list[np.ndarray] | None:
+        """One or two collision-free poses from `candidates` that make qa -> via(s) -> qb free.
+
+        Candidates are tried nearest first (joint L1 detour); None when none of those tried works.
+        """
+        C = np.asarray(candidates, float)
+        if not len(C):
+            return None
+        da, db = np.abs(C - qa) @ self.arms, np.abs(C - qb) @ self.arms  # sweep bounds [m]
+        order = np.argsort(da + db, kind="stable")[:VIA_CANDIDATES]
+        from_a = np.zeros(len(C), dtype=bool)
+        to_b = np.zeros(len(C), dtype=bool)
+        for s in range(0, len(order), BATCH):
+            idx = order[s:s + BATCH]
+            from_a[idx] = self.free_moves(np.repeat(qa[None], len(idx), 0), C[idx])
+            idx = idx[from_a[idx]]
+            if len(idx):
+                to_b[idx] = self.free_moves(C[idx], np.repeat(qb[None], len(idx), 0))
+            both = idx[to_b[idx]]
+            if len(both):
+                return [C[both[0]]]
+        return self.roadmap(qa, qb, C, from_a, to_b)
+
+    def roadmap(self, qa: np.ndarray, qb: np.ndarray, C: np.ndarray, from_a: np.ndarray,
+                to_b: np.ndarray) -> list[np.ndarray] | None:
+        """Several vias: shortest path over a roadmap of the samples nearest the move, its edges
+        (joint L1 nearest neighbours) checked lazily: only those on a shortest path, until one is free."""
+        import heapq
+
+        near_list: list[int] = []  # the samples nearest five points along the move, both ends included
+        for t in np.linspace(0.0, 1.0, 5):
+            ranked = np.argsort(np.abs(C - (qa + t * (qb - qa))).sum(1), kind="stable")
+            near_list += [int(i) for i in ranked[:ROADMAP_NODES // 10]]
+        rng = np.random.default_rng(0)  # and as many spread over all samples: ways around the obstacle
+        near_list += [int(i) for i in rng.choice(len(C), size=min(len(C), ROADMAP_NODES // 2), replace=False)]
+        near = np.array(list(dict.fromkeys(near_list)))
+        nodes = np.vstack([qa, qb, C[near]])
+        D = np.abs(nodes[:, None, :] - nodes[None, :, :]).sum(-1)
+        known: dict[tuple[int, int], bool] = {}
+        for k, c in enumerate(near):  # moves already checked by the single-via pass
+            if from_a[c]:
+                known[(0, k + 2)] = True
+            if to_b[c]:
+                known[(k + 2, 1)] = True
+        known[(0, 1)] = False
+        nbrs = np.argsort(D, axis=1)[:, 1:ROADMAP_NEIGHBOURS + 1]
+        edges = {(i, int(j)) for i in range(len(nodes)) for j in nbrs[i]}
+        edges |= {(j, i) for i, j in edges} | {(0, k + 2) for k in range(len(near)) if from_a[near[k]]}
+        edges |= {(k + 2, 1) for k in range(len(near)) if to_b[near[k]]}
+        adj: dict[int, set[int]] = {}
+        for i, j in edges:
+            adj.setdefault(i, set()).add(j)
+            adj.setdefault(j, set()).add(i)
+        for _ in range(ROADMAP_ROUNDS):
+            dist, prev, heap = {0: 0.0}, {}, [(0.0, 0)]
+            while heap:
+                d, i = heapq.heappop(heap)
+                if i == 1:
+                    break
+                if d > dist[i]:
+                    continue  # a stale heap entry
+                for j in adj.get(i, ()):
+                    nd = d + D[i, j]
+                    if nd < dist.get(j, np.inf):
+                        dist[j], prev[j] = nd, i
+                        heapq.heappush(heap, (nd, j))
+            if 1 not in dist:
+                return None
+            path = [1]
+            while path[-1] != 0:
+                path.append(prev[path[-1]])
+            path = path[::-1]
+            todo = [(a, b) for a, b in zip(path[:-1], path[1:]) if known.get((min(a, b), max(a, b))) is None
+                    and known.get((a, b)) is None]
+            if todo:
+                ok = self.free_moves(nodes[[a for a, _ in todo]], nodes[[b for _, b in todo]])
+                for (a, b), f in zip(todo, ok):
+                    known[(a, b)] = known[(b, a)] = bool(f)
+            blocked = [(a, b) for a, b in zip(path[:-1], path[1:]) if not known.get((a, b), known.get((b, a)))]
+            if not blocked:
+                return [nodes[i] for i in path[1:-1]]
+            for a, b in blocked:
+                adj[a].discard(b)
+                adj[b].discard(a)
+        return None
+
+
+@dataclass
+class PlanRow:
+    """One row of a plan: a pose id, its kind (measure | approach | via), its sample and joints."""
+
+    pose: str
+    kind: str
+    sample: str
+    q: np.ndarray
+
+
+def insert_vias(checker: MoveChecker, rows: list[PlanRow], candidates: np.ndarray,
+                where: str) -> tuple[list[PlanRow], int]:
+    """The plan with via poses before every row whose straight move from the previous row collides.
+
+    Returns (rows, number of colliding moves). A move onto a measure pose from its approach pose
+    is never changed (it sets the joints' arrival side); the caller checks those beforehand.
+    """
+    if len(rows) < 2:
+        return rows, 0
+    free = checker.free_path(np.array([r.q for r in rows]))
+    out = [rows[0]]
+    bad = 0
+    for i, ok in enumerate(free):
+        nxt = rows[i + 1]
+        if not ok:
+            bad += 1
+            found = checker.vias(rows[i].q, nxt.q, candidates)
+            if found is None:
+                raise CalibError(f"no collision-free way found from pose {rows[i].pose} to {nxt.pose}: their "
+                                 "straight joint move collides and no via pose among the samples clears it; "
+                                 "sample more poses (sampling.per_joint or --random), or lower sampling.margin",
+                                 where)
+            for k, q in enumerate(found):
+                out.append(PlanRow(f"{nxt.pose}v{k + 1}", "via", "", np.asarray(q, float)))
+        out.append(nxt)
+    return out, bad
+
+
+def scene_for_samples(scene: CollisionScene, samples_header: dict) -> CollisionScene:
+    """Leave out the self pairs `calib sample` found in collision in every configuration."""
+    always = {(e["a"], e["b"]) for e in (samples_header.get("collision") or {}).get("excluded", [])
+              if e.get("reason") == "always"}
+    if not always:
+        return scene
+    frame = scene.pin_model.frames
+    drop = [(a, b) for a, b in scene.self_pairs
+            if (frame[scene.geom_model.geometryObjects[a].parentFrame].name,
+                frame[scene.geom_model.geometryObjects[b].parentFrame].name) in always]
+    drop_pairs(scene, drop, "always")
+    return scene
