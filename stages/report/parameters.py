@@ -1,10 +1,11 @@
-"""Report section 3: the identified parameters (placement grid, compliance/backlash, flags, correlations)."""
+"""Report section 3: the identified parameters (placement grid, joint terms, flags, correlations)."""
 
 from __future__ import annotations
 
 from collections import Counter
 
 from calibcli.run import IDENTIFIED, MODEL
+from calibcli.terms import BASE, PLACEMENTS, joint_terms
 
 from .html import display_unit, e, kv, mm, note, scaled, table
 from .page import Page
@@ -54,14 +55,16 @@ def section_parameters(p: Page) -> str:
     # placements: element -> axis -> parameter, in the model's order
     placements: dict[str, dict[str, dict]] = {}
     terms: dict[str, dict[str, dict]] = {}
+    placement_groups = set(BASE.groups) | set(PLACEMENTS.groups)
+    term_groups = [(g, t.title) for t in joint_terms() for g in t.groups]  # the error terms' columns
     for q in params:
         name, g = str(q.get("name")), q.get("group")
         m = meta.get(name, {})
         elem = m.get("element") or name.rsplit(".", 1)[0]
         axis = m.get("axis") or name.rsplit(".", 1)[-1]
-        if g in ("base", "offsets", "translations", "rotations"):
+        if g in placement_groups:
             placements.setdefault(elem, {})[axis] = q
-        elif g in ("compliance", "backlash"):
+        elif g in dict(term_groups):
             terms.setdefault(m.get("element") or name.split(".", 1)[-1], {})[g] = q
     axes = ("tx", "ty", "tz", "rx", "ry", "rz")
     rows = []
@@ -82,9 +85,10 @@ def section_parameters(p: Page) -> str:
     est_terms = {j: t for j, t in terms.items() if any(q.get("status") == "estimated" for q in t.values())}
     if est_terms:
         rows = []
+        shown = [(g, title) for g, title in term_groups if any(g in t for t in terms.values())]
         for j, t in est_terms.items():
             row = [e(j)]
-            for g in ("compliance", "backlash"):
+            for g, _ in shown:
                 q = t.get(g)
                 if q is None or q.get("status") != "estimated":
                     row.append("fixed" if q is not None else "–")
@@ -93,8 +97,8 @@ def section_parameters(p: Page) -> str:
                     row.append(f"{scaled(q['estimate'], q['unit'], 3)} ± {scaled(q.get('std_error'), q['unit'], 3)} "
                                f"{e(u)}" + (f" <small>({e(q['flag'])})</small>" if q.get("flag") else ""))
             rows.append(row)
-        out.append("<h3>Joint compliance and backlash</h3>" + table(["joint", "compliance", "backlash (half play)"],
-                                                                     rows, "num", raw=True))
+        out.append(f"<h3>Joint {' and '.join(e(g) for g, _ in shown)}</h3>"
+                   + table(["joint"] + [title for _, title in shown], rows, "num", raw=True))
     flagged = [q for q in params if q.get("flag")]
     if flagged:
         rows = [[q.get("name"), q.get("flag"), ", ".join(q.get("absorbed_by") or [])] for q in flagged]
