@@ -23,6 +23,7 @@ VIA_CANDIDATES = 64  # collision-free samples tried as a single via pose, neares
 ROADMAP_NODES = 300  # samples nearest the move in the roadmap searched when no single via works
 ROADMAP_NEIGHBOURS = 12  # edges per roadmap node
 ROADMAP_ROUNDS = 200  # shortest-path searches (each checks the edges of its path) before giving up
+DEFAULT_RESOLUTION = 0.005  # [m] move resolution when the samples were checked without a margin
 BATCH = 8  # via candidates checked per parallel call
 LEVELS = (16, 4, 1)  # moves are checked at every 16th configuration, then every 4th, then all
 
@@ -117,30 +118,44 @@ class MoveChecker:
             out[start:start + block.shape[1]] = np.asarray(res, dtype=bool).ravel()
         return out
 
-    def free_moves(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    def free_moves(self, starts: np.ndarray, ends: np.ndarray, groups: np.ndarray | None = None,
+                   first: bool = False) -> np.ndarray:
         """(M,) True where the straight move starts[m] -> ends[m] is free (ends not checked).
 
         Every 16th configuration of all moves is checked first, then every 4th, then the rest,
         each time only for the moves still free: the same configurations, fewer of them checked
-        for moves that collide.
+        for moves that collide. Moves of one group (the legs of one detour) fail together; with
+        `first`, the finest level stops at the first group (lowest id) found free, leaving later
+        groups False.
         """
         starts, ends = np.atleast_2d(starts), np.atleast_2d(ends)
+        groups = np.arange(len(starts)) if groups is None else np.asarray(groups)
         parts = [self.interior(a, b) for a, b in zip(starts, ends)]
         free = np.ones(len(parts), dtype=bool)
         done = [np.zeros(len(p), dtype=bool) for p in parts]
-        for level in LEVELS:
+
+        def check(level: int, members: np.ndarray) -> None:
             owner, chunks = [], []
-            for m, p in enumerate(parts):
-                if not free[m]:
-                    continue
-                take = (np.arange(len(p)) % level == level - 1) & ~done[m]
+            for m in members:
+                take = (np.arange(len(parts[m])) % level == level - 1) & ~done[m]
                 done[m] |= take
                 if take.any():
-                    chunks.append(p[take])
+                    chunks.append(parts[m][take])
                     owner.append(np.full(int(take.sum()), m))
             if chunks:
-                owner_all = np.concatenate(owner)
-                free[owner_all[self.hits(np.concatenate(chunks))]] = False
+                hit_moves = np.concatenate(owner)[self.hits(np.concatenate(chunks))]
+                free[np.isin(groups, groups[hit_moves])] = False
+
+        for level in LEVELS[:-1]:
+            check(level, np.flatnonzero(free))
+        if not first:
+            check(LEVELS[-1], np.flatnonzero(free))
+            return free
+        for g in np.unique(groups[free]):
+            check(LEVELS[-1], np.flatnonzero(groups == g))
+            if free[groups == g].all():
+                free[groups > g] = False
+                break
         return free
 
     def free_path(self, path: np.ndarray) -> np.ndarray:
@@ -158,17 +173,18 @@ class MoveChecker:
         C = np.asarray(candidates, float)
         if not len(C):
             return None
-        da, db = np.abs(C - qa) @ self.arms, np.abs(C - qb) @ self.arms  # sweep bounds [m]
+        da, db = np.abs(C - qa).sum(1), np.abs(C - qb).sum(1)
         order = np.argsort(da + db, kind="stable")[:VIA_CANDIDATES]
         from_a = np.zeros(len(C), dtype=bool)
         to_b = np.zeros(len(C), dtype=bool)
         for s in range(0, len(order), BATCH):
             idx = order[s:s + BATCH]
-            from_a[idx] = self.free_moves(np.repeat(qa[None], len(idx), 0), C[idx])
-            idx = idx[from_a[idx]]
-            if len(idx):
-                to_b[idx] = self.free_moves(C[idx], np.repeat(qb[None], len(idx), 0))
-            both = idx[to_b[idx]]
+            k = len(idx)
+            ok = self.free_moves(np.vstack([np.repeat(qa[None], k, 0), C[idx]]),
+                                 np.vstack([C[idx], np.repeat(qb[None], k, 0)]),
+                                 np.concatenate([np.arange(k), np.arange(k)]), first=True)
+            from_a[idx], to_b[idx] = ok[:k], ok[k:]
+            both = idx[ok[:k] & ok[k:]]
             if len(both):
                 return [C[both[0]]]
         return self.roadmap(qa, qb, C, from_a, to_b)
@@ -287,3 +303,23 @@ def scene_for_samples(scene: CollisionScene, samples_header: dict) -> CollisionS
                 frame[scene.geom_model.geometryObjects[b].parentFrame].name) in always]
     drop_pairs(scene, drop, "always")
     return scene
+
+
+def run_checker(ctx, samples_header: dict, resolution: float | None = None) -> MoveChecker:
+    """The move checker of a run (a RunContext): the scene `calib sample` checked the poses in, with
+    its margin and without the self pairs it found always in collision; resolution default: half
+    the margin."""
+    from pathlib import Path
+
+    from .collision import build_scene
+
+    margin = float(samples_header.get("margin", 0.0) or 0.0)
+    if resolution is None:
+        resolution = margin / 2 if margin > 0 else DEFAULT_RESOLUTION
+    if not (np.isfinite(resolution) and resolution > 0):
+        raise CalibError(f"--move-resolution must be a positive number of metres, got {resolution}", None,
+                         "--move-resolution")
+    scene = scene_for_samples(build_scene(ctx.cell, ctx.cell.urdf_path or Path(ctx.doc["robot"]["urdf"]),
+                                          ctx.urdf.text, ctx.model, margin), samples_header)
+    arms = lever_arms(scene, ctx.model.joint_types, ctx.model.lower, ctx.model.upper)
+    return MoveChecker(scene, arms, float(resolution))

@@ -16,9 +16,10 @@ def enable(on: bool = True) -> None:
 
 @contextlib.contextmanager
 def task(description: str, total: int) -> Iterator[Callable[[int], None]]:
-    """Context yielding advance(n); draws a bar with elapsed and remaining time when enabled."""
+    """Context yielding advance(n, description=None); draws a bar with elapsed and remaining time
+    when enabled (a description replaces the bar's label)."""
     if not _enabled or total <= 0:
-        yield lambda n=1: None
+        yield lambda n=1, description=None: None
         return
     from rich.console import Console
     from rich.progress import (
@@ -34,4 +35,4 @@ def task(description: str, total: int) -> Iterator[Callable[[int], None]]:
                TimeElapsedColumn(), TimeRemainingColumn())
     with Progress(*columns, console=Console(stderr=True), transient=False) as bar:
         tid = bar.add_task(description, total=total)
-        yield lambda n=1: bar.advance(tid, n)
+        yield lambda n=1, description=None: bar.update(tid, advance=n, description=description)

@@ -14,8 +14,11 @@ import numpy as np
 
 from calibcli.artifacts import read_csv, sha256_file
 from calibcli.drivers import PlannedPose, load_driver
+from calibcli.drivers.path import MoveGuard, remaining, with_lead_in
+from calibcli.duration import Duration, format_duration, motion_limits, plan_duration
 from calibcli.errors import CalibError
 from calibcli.measurements import MeasurementLog, measurement_header
+from calibcli.plan import path_sha256
 from calibcli.progress import task
 from calibcli.run import MODEL, RunContext, load_context, measurement_path, selection_path
 
@@ -32,6 +35,25 @@ class MeasureResult:
     skipped: int
     seconds: float
     driver: str
+    expected: Duration | None = None  # the duration model's time for the rows this run visited
+
+
+def _visits(drv, guard: MoveGuard, todo: list[PlannedPose]):
+    """(reading, rows still to visit after it) along `todo`; after a lead-in (approach or via) row
+    fails, the rest is re-routed from where the robot stopped rather than moved to straight."""
+    queue = list(todo)
+    while queue:
+        for k, reading in enumerate(drv.readings(queue)):
+            rest = queue[k + 1:]
+            yield reading, rest
+            if reading.kind != "measure" and reading.status != "approach" and rest:
+                if not np.isfinite(reading.q).all():
+                    raise CalibError(f"the robot's joints are unknown after {reading.pose} failed "
+                                     f"({reading.status}); jog it to a planned pose and rerun `calib measure`")
+                queue = guard.route(rest, reading.q)
+                break
+        else:
+            queue = []
 
 
 def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> tuple[list[PlannedPose], dict]:
@@ -39,8 +61,8 @@ def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> t
     sel = selection_path(ctx.run, set_name)
     joints = list(ctx.model.joint_names)
     if sel.exists() and poses is None:
-        _, frame = read_csv(sel, "calib/selection", rerun=f"calib select {ctx.run}" +
-                            (" --set verification" if set_name == "verification" else ""))
+        rerun = f"calib select {ctx.run}" + (" --set verification" if set_name == "verification" else "")
+        header, frame = read_csv(sel, "calib/selection", rerun=rerun)
         cols = [f"q_{j}" for j in joints]
         missing = [c for c in cols if c not in frame.columns]
         if missing:
@@ -48,7 +70,16 @@ def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> t
         kinds = frame["kind"] if "kind" in frame.columns else ["measure"] * len(frame)
         plan = [PlannedPose(str(p), row.astype(float), str(k))
                 for p, row, k in zip(frame["pose"], frame[cols].to_numpy(float), kinds)]
-        return plan, {"source": sel.name, "sha256": sha256_file(sel)}
+        moves = header.get("moves") or {"checked": False}
+        if moves.get("path_sha256") and path_sha256([p.pose for p in plan], frame[cols].to_numpy(float)) \
+                != moves["path_sha256"]:
+            raise CalibError(f"its rows were edited after `calib select` checked the moves between them; rerun "
+                             f"`{rerun}`", sel)
+        info = {"source": sel.name, "sha256": sha256_file(sel),
+                "moves": {k: moves.get(k) for k in ("checked", "resolution", "clearance", "path_sha256")}}
+        if (header.get("duration") or {}).get("total_s") is not None:
+            info["expected_s"] = header["duration"]["total_s"]
+        return plan, info
     if poses is None:
         raise CalibError(f"no {sel.name} in the run: run `calib select {ctx.run}` first, or give --poses N "
                          "for a random draw inside the joint ranges", ctx.run)
@@ -59,19 +90,6 @@ def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> t
     prefix = "c" if set_name == "calibration" else "v"
     plan = [PlannedPose(f"{prefix}{i + 1:03d}", q) for i, q in enumerate(Q)]
     return plan, {"source": "random", "count": poses, "seed": seed}
-
-
-def _remaining(plan: list[PlannedPose], done: dict[str, str]) -> list[PlannedPose]:
-    """Poses still to visit; an approach pose right before a pending pose is revisited."""
-    finished = {p for p, s in done.items() if s in ("ok", "unreachable", "approach")}
-    out: list[PlannedPose] = []
-    for i, p in enumerate(plan):
-        if p.pose in finished:
-            if p.kind == "approach" and i + 1 < len(plan) and plan[i + 1].pose not in finished:
-                out.append(p)
-            continue
-        out.append(p)
-    return out
 
 
 def run_measure(run: Path, driver: str, set_name: str = "calibration", options: dict[str, Any] | None = None,
@@ -98,30 +116,40 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
     except BaseException:
         drv.close()
         raise
-    todo = _remaining(plan, mlog.done)
+    guard = MoveGuard(ctx, plan, {"moves": plan_info.get("moves")})
+    limits = motion_limits(ctx.cell, ctx.urdf, ctx.model)
+    try:
+        todo = guard.route(remaining(plan, mlog.done), mlog.last_q)
+    except BaseException:
+        drv.close()
+        raise
     drv.resume_from(mlog.last_q, mlog.last_dir)
     skipped = len(plan) - len(todo)
     measured = 0
+    expected = plan_duration(np.array([p.q for p in todo]), [p.kind for p in todo], limits, mlog.last_q)
+    label = f"measure {set_name} ({driver})"
     try:
-        with task(f"measure {set_name} ({driver})", len(plan)) as advance:
+        with task(f"{label}, {format_duration(expected.total)} left (model)", len(plan)) as advance:
             advance(skipped)
             for attempt in range(1 + max(0, retries)):
-                failed: list[PlannedPose] = []
-                for reading in drv.readings(todo):
+                failed: set[str] = set()
+                for reading, rest in _visits(drv, guard, todo):
                     mlog.append(reading)
                     if reading.kind == "measure":
                         measured += 1
-                    if reading.status in RETRY_STATUSES:
-                        failed.append(next(p for p in todo if p.pose == reading.pose))
+                    if reading.status in RETRY_STATUSES and reading.kind == "measure":
+                        failed.add(reading.pose)
                     elif attempt == 0 or reading.status == "ok":
-                        advance(1)
+                        left = plan_duration(np.array([p.q for p in rest]), [p.kind for p in rest], limits,
+                                             reading.q if np.isfinite(reading.q).all() else None)
+                        advance(1, f"{label}, {format_duration(left.total)} left (model)")
                 if not failed:
                     break
-                todo = failed
+                todo = guard.route(with_lead_in(plan, failed), mlog.last_q)
     finally:
         drv.close()
     counts = Counter(s for p, s in mlog.done.items() if s != "approach")
-    return MeasureResult(out, dict(counts), measured, skipped, time.time() - t0, driver)
+    return MeasureResult(out, dict(counts), measured, skipped, time.time() - t0, driver, expected)
 
 
 def _import(ctx: RunContext, cls, set_name: str, options: dict, out: Path, t0: float) -> MeasureResult:

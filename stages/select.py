@@ -25,7 +25,7 @@ from calibcli.errors import CalibError
 from calibcli.observability import O1, criterion, jacobian_blocks, make_design
 from calibcli.run import MODEL, SAMPLES, SELECTION, RunContext, load_context, selection_path
 from calibcli.search import method, random_baseline
-from calibcli.travel import METRICS, approach_poses, order_poses, travel
+from calibcli.travel import METRICS
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +49,11 @@ class SelectResult:
     iterations: int
     candidates: int
     seconds: float
+    via_rows: int = 0
+    moves: dict | None = None
+    expected_s: float = 0.0
+    budget: dict | None = None
+    warnings: list[str] | None = None
 
 
 def load_samples(run: Path, ctx: RunContext) -> tuple[dict, list[str], np.ndarray]:
@@ -93,28 +98,19 @@ def read_poses_file(path: Path, ctx: RunContext) -> np.ndarray:
     return Q
 
 
-def _scene(ctx: RunContext, margin: float):
-    from calibcli.collision import build_scene
-
-    return build_scene(ctx.cell, ctx.cell.urdf_path or Path(ctx.doc["robot"]["urdf"]), ctx.urdf.text,
-                       ctx.model, margin)
-
-
-def _free(scene, Q: np.ndarray) -> np.ndarray:
-    """(N,) True where Q is free of self and environment collisions."""
-    from calibcli.collision import colliding, default_threads
-
-    Qp = scene.to_pin(Q)
-    return ~colliding(scene, scene.self_pairs + scene.env_pairs, Qp, default_threads())
-
-
 def run_select(run: Path, count: int | None = None, method_name: str = "greedy", criterion_name: str = "O1",
                iterations: int = DEFAULT_ITERATIONS, seed: int = 0, set_name: str = "calibration",
                poses_file: Path | None = None, candidates: int = DEFAULT_CANDIDATES, approach: bool = False,
-               approach_step: float = 0.05, approach_direction: str = "+", metric: str = "l1") -> SelectResult:
-    """Choose, order and write the calibration (or verification) poses of RUN."""
+               approach_step: float = 0.05, approach_direction: str = "+", metric: str = "l1",
+               budget: str | float | None = None, check_moves: bool = True,
+               move_resolution: float | None = None) -> SelectResult:
+    """Choose, order and write the calibration (or verification) poses of RUN, every move checked."""
     import pandas as pd
 
+    from calibcli.budget import expected_error, fit_budget
+    from calibcli.duration import motion_limits, parse_duration
+    from calibcli.motion import run_checker
+    from calibcli.plan import build_plan
     from stages.model import placeholder_markers
 
     t0 = time.perf_counter()
@@ -129,8 +125,14 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
                          "--approach-direction")
     if approach and not approach_step > 0:
         raise CalibError(f"--approach-step must be positive, got {approach_step}", None, "--approach-step")
+    budget_s = None if budget is None else (float(budget) if isinstance(budget, (int, float))
+                                            else parse_duration(budget))
+    if budget_s is not None and set_name != "calibration":
+        raise CalibError("--budget chooses the calibration set's size; the verification set takes --count",
+                         None, "--budget")
     ctx = load_context(run)
     header, ids, Q = load_samples(run, ctx)
+    limits = motion_limits(ctx.cell, ctx.urdf, ctx.model)
     n_ident = len(ctx.identifiable)
     crit = criterion(criterion_name)
     meth = method(method_name) if set_name == "calibration" else None
@@ -141,6 +143,14 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
     rng = np.random.default_rng(seed)
     result = None
     meta_extra: dict = {}
+    checker = run_checker(ctx, header, move_resolution) if check_moves else None
+    prefix = "c" if set_name == "calibration" else "v"
+    direction = np.full(ctx.model.n_joints, -1.0 if approach_direction == "-" else 1.0)
+
+    def plan_of(Qs: np.ndarray, sources: list[str]):
+        return build_plan(Qs, sources, prefix, metric, ctx.model.lower, ctx.model.upper, limits, checker, Q,
+                          str(run / SAMPLES), approach_step if approach else None, direction,
+                          tuple(ctx.model.joint_names))
 
     if set_name == "calibration":
         if poses_file is not None:
@@ -159,17 +169,33 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
         with progress.task("Jacobians", len(pool)) as advance:
             design = make_design(jacobian_blocks(ctx.model, theta, Q[pool], ctx.identifiable, advance))
         t_search = time.perf_counter()
-        result = meth.select(design, count, crit, rng, iterations)
-        chosen = pool[result.indices]
+        tried: dict[int, tuple] = {}
+
+        def choose(k: int) -> float:
+            res = meth.select(design, k, crit, np.random.default_rng(seed), iterations)
+            tried[k] = (res, plan_of(Q[pool[res.indices]], [ids[i] for i in pool[res.indices]]))
+            return tried[k][1].duration.total
+
+        if budget_s is None:
+            choose(count)
+        else:
+            minimum = int(np.ceil(n_ident / (3 * ctx.model.n_markers))) + 1
+            fit = fit_budget(budget_s, count, min(minimum, count), choose)
+            noise, nm = ctx.cell.tracker_noise, ctx.model.n_markers
+            full = tried.get(count) or (meth.select(design, count, crit, np.random.default_rng(seed), iterations),)
+            meta_extra["budget"] = fit.describe(
+                count, expected_error(design, full[0].indices, noise, nm),
+                expected_error(design, tried[fit.count][0].indices, noise, nm), tried[fit.count][1].duration.total)
+            count = fit.count
+        result, plan = tried[count]
         value = design.value(result.indices, crit)
         baseline = random_baseline(design, count, crit, seed)
         meta_extra["search_s"] = round(time.perf_counter() - t_search, 4)
-        source_ids = [ids[i] for i in chosen]
-        Qsel = Q[chosen]
         meta_extra["candidates"] = {"available": len(Q), "used": len(pool)}
         if isinstance(crit, O1):
             meta_extra["log_det"] = float(2 * value + 2 * np.sum(np.log(design.scale)))
         meta_extra["evaluations"] = result.evaluations
+        n_poses = count
     else:
         calib_header, calib_frame = read_csv(run / SELECTION, "calib/selection",
                                              rerun=f"calib select {run}")
@@ -180,10 +206,11 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
             if count is not None and count != len(Qsel):
                 raise CalibError(f"--count {count} but the file has {len(Qsel)} poses; leave --count out",
                                  poses_file, None)
-            free = _free(_scene(ctx, float(header.get("margin", 0.0) or 0.0)), Qsel)
-            if not free.all():
-                raise CalibError("the robot collides (itself or an obstacle) in this pose; remove or change it",
-                                 poses_file, f"row {int(np.flatnonzero(~free)[0]) + 1}")
+            if checker is not None:
+                bad = checker.hits(Qsel)
+                if bad.any():
+                    raise CalibError("the robot collides (itself or an obstacle) in this pose; remove or change "
+                                     "it", poses_file, f"row {int(np.flatnonzero(bad)[0]) + 1}")
             source_ids = [""] * len(Qsel)
             inputs["poses"] = Path(poses_file)
             meta_extra["source"] = "file"
@@ -197,80 +224,47 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
             source_ids = [ids[i] for i in chosen]
             Qsel = Q[chosen]
             meta_extra["source"] = "random samples not in the calibration set"
-        count = len(Qsel)
+        n_poses = len(Qsel)
         J = jacobian_blocks(ctx.model, theta, Qsel, ctx.identifiable)
         A = J.reshape(-1, J.shape[-1])
         value = crit.value_info(A.T @ A) if len(A) >= A.shape[1] else None
         baseline = None
+        plan = plan_of(Qsel, source_ids)
+    for w in plan.warnings:
+        log.warning(w)
 
-    # measuring order, then approach poses
-    before = travel(Qsel, metric)
-    order = order_poses(Qsel, metric)
-    Qsel, source_ids = Qsel[order], [source_ids[i] for i in order]
-    after = travel(Qsel, metric)
-    prefix = "c" if set_name == "calibration" else "v"
-    width = max(3, len(str(len(Qsel))))
-    rows_q, rows_kind, rows_pose, rows_sample = [], [], [], []
-    approach_meta: dict = {"enabled": bool(approach)}
-    if approach:
-        direction = np.full(ctx.model.n_joints, -1.0 if approach_direction == "-" else 1.0)
-        A, clamped = _approaches(ctx, header, Qsel, approach_step, direction)
-        skipped = 0
-        for i, (q, a) in enumerate(zip(Qsel, A)):
-            if a is not None:
-                rows_q.append(a)
-                rows_kind.append("approach")
-                rows_pose.append(f"{prefix}{i + 1:0{width}d}a")
-                rows_sample.append("")
-            else:
-                skipped += 1
-            rows_q.append(q)
-            rows_kind.append("measure")
-            rows_pose.append(f"{prefix}{i + 1:0{width}d}")
-            rows_sample.append(source_ids[i])
-        approach_meta.update({
-            "step": approach_step, "direction": {j: int(d) for j, d in zip(ctx.model.joint_names, direction)},
-            "joints_at_limit": int(clamped.sum()), "poses_without_approach": skipped,
-            "note": "each approach row precedes its measure row; joints within step of their limit are "
-                    "clamped there and do not arrive from the chosen side"})
-    else:
-        for i, q in enumerate(Qsel):
-            rows_q.append(q)
-            rows_kind.append("measure")
-            rows_pose.append(f"{prefix}{i + 1:0{width}d}")
-            rows_sample.append(source_ids[i])
-    rows_q = np.array(rows_q)
-    with_approach = travel(rows_q, metric)
-
-    frame = pd.DataFrame({"pose": rows_pose, "kind": rows_kind, "sample": rows_sample})
+    frame = pd.DataFrame({"pose": [r.pose for r in plan.rows], "kind": plan.kinds,
+                          "sample": [r.sample for r in plan.rows]})
     for k, name in enumerate(ctx.model.joint_names):
-        frame[f"q_{name}"] = rows_q[:, k]
+        frame[f"q_{name}"] = plan.Q[:, k]
     meta = {
         "set": set_name,
         "method": meth.name if meth else ("file" if poses_file is not None else "random"),
         "method_description": meth.description if meth else meta_extra.get("source"),
         "criterion": crit.name, "criterion_description": crit.description,
         "index": {"value": value, "random": baseline, **_gain(crit, value, baseline)},
-        "count": int(len(Qsel)), "identifiable_parameters": n_ident,
+        "count": int(n_poses), "identifiable_parameters": n_ident,
         "seed": seed,
         "iterations": {"cap": iterations, "done": result.iterations} if result else None,
-        "travel": {"metric": metric, "unordered": before, "ordered": after,
-                   "saved": (1 - after / before) if before > 0 else 0.0, "with_approach": with_approach},
-        "approach": approach_meta,
+        "travel": plan.travel,
+        "approach": plan.approach,
+        "moves": plan.moves,
+        "duration": {**plan.duration.describe(), **limits.describe()},
     }
     if "log_det" in meta_extra:
         meta["index"]["log_det"] = meta_extra.pop("log_det")
     if result is not None:
         meta["index"]["scaling"] = "columns scaled by their RMS over the candidates"
     meta.update({k: v for k, v in meta_extra.items() if k not in ("source", "search_s")})
-    meta["timing"] = {"total_s": round(time.perf_counter() - t0, 4)}
+    meta["timing"] = {"total_s": round(time.perf_counter() - t0, 4), "moves_s": plan.moves["seconds"]}
     if "search_s" in meta_extra:
         meta["timing"]["search_s"] = meta_extra["search_s"]
     path = write_csv(out_path, "calib/selection", frame, inputs=inputs, meta=meta)
-    return SelectResult(path, set_name, int(len(Qsel)), meta["method"], crit.name, value,
-                        baseline["value"] if baseline else None, n_ident, before, after,
-                        int(sum(k == "approach" for k in rows_kind)), result.iterations if result else 0,
-                        meta_extra.get("candidates", {}).get("used", 0), time.perf_counter() - t0)
+    return SelectResult(path, set_name, int(n_poses), meta["method"], crit.name, value,
+                        baseline["value"] if baseline else None, n_ident, plan.travel["unordered"],
+                        plan.travel["ordered"], plan.count("approach"), result.iterations if result else 0,
+                        meta_extra.get("candidates", {}).get("used", 0), time.perf_counter() - t0,
+                        plan.count("via"), plan.moves, plan.duration.total, meta.get("budget"), plan.warnings)
 
 
 def _gain(crit, value: float | None, baseline: dict | None) -> dict:
@@ -280,23 +274,3 @@ def _gain(crit, value: float | None, baseline: dict | None) -> dict:
     if isinstance(crit, O1):
         return {"gain": value - baseline["value"], "gain_note": "log(O1 / O1 of random draw)"}
     return {"ratio": value / baseline["value"] if baseline["value"] else None}
-
-
-def _approaches(ctx: RunContext, header: dict, Q: np.ndarray, step: float, direction: np.ndarray):
-    """Collision-free approach poses (None where even a quarter step collides) and the clamped joints."""
-    scene = _scene(ctx, float(header.get("margin", 0.0) or 0.0))
-    out: list[np.ndarray | None] = [None] * len(Q)
-    todo = np.arange(len(Q))
-    clamped_all = np.zeros(Q.shape, dtype=bool)
-    for k, s in enumerate((step, step / 2, step / 4)):
-        A, clamped = approach_poses(Q[todo], ctx.model.lower, ctx.model.upper, s, direction)
-        if k == 0:
-            clamped_all = clamped
-        free = _free(scene, A) if scene.has_robot_geometry else np.ones(len(A), dtype=bool)
-        for i, a, ok in zip(todo, A, free):
-            if ok:
-                out[i] = a
-        todo = todo[~free]
-        if not len(todo):
-            break
-    return out, clamped_all

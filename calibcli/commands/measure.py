@@ -59,6 +59,10 @@ def command(
     rows = [[k, v] for k, v in sorted(res.counts.items())]
     rows += [["measured now", res.measured_now], ["already on disk", res.skipped],
              ["seconds", f"{res.seconds:.1f}"]]
+    if res.expected is not None and res.expected.stops:
+        from ..duration import format_duration
+
+        rows.append(["expected on the robot (model)", format_duration(res.expected.total)])
     print_table(f"{res.path} ({res.driver})", ["status", "poses"], rows)
     if res.driver == "rosbag":
         _bag_summary(res.path)

@@ -30,8 +30,15 @@ def command(
     approach_step: float = typer.Option(0.05, help="Approach distance per joint [rad or m]."),
     approach_direction: str = typer.Option("+", help="Side every joint arrives from: + or -."),
     travel_metric: str = typer.Option("l1", "--travel-metric", help="l1 (total joint motion) or max (largest joint move)."),
+    budget: Optional[str] = typer.Option(None, "--budget", help="Time the calibration campaign may take (20min, "
+                                         "1.5h, 900s): as many poses as fit, with the accuracy that costs."),
+    check_moves: bool = typer.Option(True, "--check-moves/--no-check-moves", help="Collision-check every straight "
+                                     "joint move between consecutive poses, with via poses where one collides."),
+    move_resolution: Optional[float] = typer.Option(None, "--move-resolution", help="Most any robot point moves "
+                                                    "between two checks of a move [m] (default: half the margin)."),
 ) -> None:
     """Choose the poses to measure, order them to cut travel, write selection.csv."""
+    from calibcli.duration import format_duration
     from stages.model import ensure_model
     from stages.select import run_select
 
@@ -39,7 +46,8 @@ def command(
 
     res = run_select(run, count=count, method_name=method, criterion_name=criterion, iterations=iterations,
                      seed=seed, set_name=set_name, poses_file=poses, candidates=candidates, approach=approach,
-                     approach_step=approach_step, approach_direction=approach_direction, metric=travel_metric)
+                     approach_step=approach_step, approach_direction=approach_direction, metric=travel_metric,
+                     budget=budget, check_moves=check_moves, move_resolution=move_resolution)
     def fmt(v: float | None) -> str:
         return "-" if v is None else f"{v:.4g}"
     rows = [["poses", res.count], ["identifiable parameters", res.n_identifiable], ["method", res.method],
@@ -50,6 +58,21 @@ def command(
         rows += [["candidates", res.candidates], ["iterations", res.iterations]]
     saved = 100 * (1 - res.travel_after / res.travel_before) if res.travel_before > 0 else 0.0
     rows += [["travel unordered", f"{res.travel_before:.2f}"], ["travel ordered", f"{res.travel_after:.2f}"],
-             ["travel saved", f"{saved:.0f} %"], ["approach poses", res.approach_rows],
-             ["seconds", f"{res.seconds:.2f}"]]
+             ["travel saved", f"{saved:.0f} %"], ["approach poses", res.approach_rows]]
+    mv = res.moves or {}
+    if mv.get("checked"):
+        rows += [["moves checked", f"{mv['moves']} (every {1e3 * mv['resolution']:.3g} mm of motion, "
+                                   f"clearance >= {1e3 * mv['clearance']:.3g} mm)"],
+                 ["straight moves that collided", f"{mv['colliding_straight']} -> {res.via_rows} via poses"]]
+    else:
+        rows.append(["moves checked", f"no: {mv.get('reason', '')}"])
+    rows.append(["expected campaign time", format_duration(res.expected_s)])
+    if res.budget:
+        b = res.budget
+        inc = b.get("error_increase")
+        rows.append(["budget", f"{format_duration(b['budget_s'])}: {b['poses']} of {b['unbudgeted_poses']} poses"])
+        rows.append(["expected error (first order)",
+                     f"{1e3 * b['expected_error_m']:.3g} mm vs {1e3 * b['unbudgeted_expected_error_m']:.3g} mm "
+                     f"with {b['unbudgeted_poses']} poses" + (f" (+{100 * inc:.0f} %)" if inc is not None else "")])
+    rows.append(["seconds", f"{res.seconds:.2f}"])
     print_table(f"{res.path}", ["selection", "value"], rows)

@@ -332,7 +332,8 @@ class ExecDriver(Driver):
         try:
             self._step("move_to", s["timeout"] + 1.0, pose=target.pose, kind=target.kind, q=q_target,
                        timeout=s["timeout"])
-            self._step("wait_settled", s["settle_timeout"] + 1.0, timeout=s["settle_timeout"])
+            if target.kind != "via":  # a via pose is passed through: no settling, no reading
+                self._step("wait_settled", s["settle_timeout"] + 1.0, timeout=s["settle_timeout"])
             q = self._joints(self._step("read_joints", s["timeout"]))
             self.last_q = q
             if target.kind != "measure":

@@ -1,0 +1,133 @@
+"""A set's measuring plan: poses in travel order, approach poses against backlash, via poses where a
+straight joint move would collide, and the plan's expected duration.
+
+The plan's rows are what every driver executes, in order, each a straight joint move from the
+row before. `moves.checked` in selection.csv's header says the moves were checked (drivers that
+move without a planner may require it) and `moves.path_sha256` lets a driver see the rows were
+not edited since.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .duration import Duration, MotionLimits, plan_duration
+from .motion import MoveChecker, PlanRow, insert_vias
+from .travel import approach_poses, order_poses, travel
+
+
+@dataclass
+class Plan:
+    """The rows of a plan, with what select records about them."""
+
+    rows: list[PlanRow]
+    travel: dict[str, Any]
+    approach: dict[str, Any]
+    moves: dict[str, Any]
+    duration: Duration
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def Q(self) -> np.ndarray:
+        return np.array([r.q for r in self.rows])
+
+    @property
+    def kinds(self) -> list[str]:
+        return [r.kind for r in self.rows]
+
+    def count(self, kind: str) -> int:
+        return sum(r.kind == kind for r in self.rows)
+
+
+def path_sha256(poses: list[str], Q: np.ndarray) -> str:
+    """Digest of a plan's pose ids and joint values as selection.csv writes them (%.10g)."""
+    h = hashlib.sha256()
+    for p, q in zip(poses, np.atleast_2d(Q)):
+        h.update((str(p) + "," + ",".join(f"{v:.10g}" for v in q) + "\n").encode())
+    return h.hexdigest()
+
+
+def _approaches(checker: MoveChecker | None, Q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                step: float, direction: np.ndarray) -> tuple[list[np.ndarray | None], np.ndarray]:
+    """Approach poses (None where even a quarter step collides, in the pose or on the move to the
+    measure pose) and the joints clamped at a limit."""
+    out: list[np.ndarray | None] = [None] * len(Q)
+    todo = np.arange(len(Q))
+    clamped_all = np.zeros(Q.shape, dtype=bool)
+    for k, s in enumerate((step, step / 2, step / 4)):
+        A, clamped = approach_poses(Q[todo], lower, upper, s, direction)
+        if k == 0:
+            clamped_all = clamped
+        free = np.ones(len(A), dtype=bool)
+        if checker is not None:
+            free = ~checker.hits(A)
+            if free.any():
+                free[free] = checker.free_moves(A[free], Q[todo][free])
+        for i, a, ok in zip(todo, A, free):
+            if ok:
+                out[i] = a
+        todo = todo[~free]
+        if not len(todo):
+            break
+    return out, clamped_all
+
+
+def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, lower: np.ndarray,
+               upper: np.ndarray, limits: MotionLimits, checker: MoveChecker | None, candidates: np.ndarray,
+               where: str, approach_step: float | None = None,
+               approach_direction: np.ndarray | None = None, joints: tuple[str, ...] = ()) -> Plan:
+    """Order the poses Q (N, n), add approach and via poses, check every move, time the plan."""
+    t0 = time.perf_counter()
+    before = travel(Q, metric)
+    order = order_poses(Q, metric)
+    Q, sample_ids = Q[order], [sample_ids[i] for i in order]
+    after = travel(Q, metric)
+    width = max(3, len(str(len(Q))))
+    rows: list[PlanRow] = []
+    approach: dict[str, Any] = {"enabled": approach_step is not None}
+    if approach_step is not None and approach_direction is not None:
+        A, clamped = _approaches(checker, Q, lower, upper, approach_step, approach_direction)
+        for i, (q, a) in enumerate(zip(Q, A)):
+            if a is not None:
+                rows.append(PlanRow(f"{prefix}{i + 1:0{width}d}a", "approach", "", a))
+            rows.append(PlanRow(f"{prefix}{i + 1:0{width}d}", "measure", sample_ids[i], q))
+        approach.update({
+            "step": approach_step, "direction": {j: int(d) for j, d in zip(joints, approach_direction)},
+            "joints_at_limit": int(clamped.sum()), "poses_without_approach": sum(a is None for a in A),
+            "note": "each approach row precedes its measure row; joints within step of their limit are "
+                    "clamped there and do not arrive from the chosen side"})
+    else:
+        rows = [PlanRow(f"{prefix}{i + 1:0{width}d}", "measure", sample_ids[i], q) for i, q in enumerate(Q)]
+    warnings: list[str] = []
+    if checker is not None and checker.scene.has_robot_geometry:
+        checks0 = checker.checks
+        rows, colliding = insert_vias(checker, rows, candidates, where)
+        moves = {"checked": True, "resolution": checker.resolution, "margin": checker.scene.margin,
+                 "clearance": checker.clearance, "moves": len(rows) - 1, "colliding_straight": colliding,
+                 "via_poses": sum(r.kind == "via" for r in rows), "checks": checker.checks - checks0,
+                 "lever_arms": {j: round(float(a), 4) for j, a in zip(joints, checker.arms)},
+                 "note": "every move between consecutive rows is a straight joint move checked against self "
+                         "and environment collisions every `resolution` m of motion of any robot point; along "
+                         "it the robot keeps at least `clearance` m (margin - resolution) from obstacles and "
+                         "itself. The first move, from wherever the robot stands to the first row, is not "
+                         "part of the plan."}
+        if checker.clearance <= 0:
+            warnings.append(f"the collision margin {checker.scene.margin:g} m is not above the move resolution "
+                            f"{checker.resolution:g} m: the moves are checked, but without a guaranteed clearance; "
+                            "raise sampling.margin")
+    else:
+        moves = {"checked": False, "reason": "the robot has no collision geometry" if checker is not None
+                 else "move checking was switched off (--no-check-moves)"}
+        warnings.append(f"moves between poses are not collision-checked: {moves['reason']}")
+    Qp = np.array([r.q for r in rows])
+    moves["path_sha256"] = path_sha256([r.pose for r in rows], Qp)
+    moves["seconds"] = round(time.perf_counter() - t0, 3)
+    trav = {"metric": metric, "unordered": before, "ordered": after,
+            "saved": (1 - after / before) if before > 0 else 0.0, "with_approach_and_vias": travel(Qp, metric)}
+    duration = plan_duration(Qp, [r.kind for r in rows], limits)
+    return Plan(rows, trav, approach, moves, duration, warnings)
