@@ -40,13 +40,15 @@ class MotionLimits:
     speed_factor: float  # fraction of both limits the driver uses
     settle_time: float  # [s]
     average_time: float  # [s]
+    missing: str = ""  # why durations are unknown (a joint without velocity limit), else ""
 
     def describe(self) -> dict[str, Any]:
         """The settings as recorded in selection.csv's header."""
-        return {"model": MODEL, "speed_factor": self.speed_factor, "settle_time": self.settle_time,
+        return {"model": MODEL, **({"unknown": self.missing} if self.missing else {}),
+                "speed_factor": self.speed_factor, "settle_time": self.settle_time,
                 "average_time": self.average_time,
-                "velocity": {j: float(v) for j, v in zip(self.joints, self.velocity)},
-                "acceleration": {j: float(a) for j, a in zip(self.joints, self.acceleration)}}
+                "velocity": {j: float(v) for j, v in zip(self.joints, self.velocity) if np.isfinite(v)},
+                "acceleration": {j: float(a) for j, a in zip(self.joints, self.acceleration) if np.isfinite(a)}}
 
 
 def _positive(value: Any, cell: Cell, where: str) -> float:
@@ -82,10 +84,12 @@ def motion_limits(cell: Cell, urdf: Urdf, model: KinematicModel) -> MotionLimits
     joints = tuple(model.joint_names)
     urdf_v = np.array([urdf.joints[j].velocity for j in joints], dtype=float)
     velocity = _per_joint(cfg.get("velocity"), joints, urdf_v, cell, f"{FIELD}.velocity")
+    missing = ""
     if not (np.isfinite(velocity) & (velocity > 0)).all():
         j = joints[int(np.flatnonzero(~(np.isfinite(velocity) & (velocity > 0)))[0])]
-        raise CalibError(f"joint {j} has no velocity limit in the URDF; give {FIELD}.velocity.{j} [rad/s or m/s]",
-                         cell.path, f"field {FIELD}.velocity")
+        missing = (f"joint {j} has no velocity limit in the URDF: give {FIELD}.velocity.{j} [rad/s or m/s] in "
+                   f"{cell.path.name} for the campaign's expected duration")
+        velocity = np.where(np.isfinite(velocity) & (velocity > 0), velocity, np.nan)
     acceleration = _per_joint(cfg.get("acceleration"), joints, velocity / DEFAULTS["acceleration_time"], cell,
                               f"{FIELD}.acceleration")
     speed = _positive(cfg.get("speed_factor", DEFAULTS["speed_factor"]), cell, f"{FIELD}.speed_factor")
@@ -96,7 +100,7 @@ def motion_limits(cell: Cell, urdf: Urdf, model: KinematicModel) -> MotionLimits
     for key in ("settle_time", "average_time"):
         v = cfg.get(key, DEFAULTS[key])
         dwell[key] = 0.0 if v == 0 else _positive(v, cell, f"{FIELD}.{key}")
-    return MotionLimits(joints, velocity, acceleration, speed, dwell["settle_time"], dwell["average_time"])
+    return MotionLimits(joints, velocity, acceleration, speed, dwell["settle_time"], dwell["average_time"], missing)
 
 
 def move_times(dq: np.ndarray, limits: MotionLimits) -> np.ndarray:
@@ -123,6 +127,8 @@ class Duration:
         return self.moves + self.dwell
 
     def describe(self) -> dict[str, Any]:
+        if not np.isfinite(self.total):
+            return {"total_s": None, "measure_poses": self.measure_poses, "stops": self.stops}
         return {"total_s": round(self.total, 1), "moves_s": round(self.moves, 1), "dwell_s": round(self.dwell, 1),
                 "measure_poses": self.measure_poses, "stops": self.stops}
 
@@ -140,7 +146,9 @@ def plan_duration(Q: np.ndarray, kinds: list[str], limits: MotionLimits,
 
 
 def format_duration(seconds: float) -> str:
-    """3725 -> '1 h 02 min', 754 -> '12.6 min', 42 -> '42 s'."""
+    """3725 -> '1 h 02 min', 754 -> '12.6 min', 42 -> '42 s' (NaN: 'unknown')."""
+    if not np.isfinite(seconds):
+        return "unknown"
     if seconds >= 3600:
         return f"{int(seconds // 3600)} h {int(round(seconds % 3600 / 60)):02d} min"
     if seconds >= 60:

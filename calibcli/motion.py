@@ -24,6 +24,7 @@ ROADMAP_NODES = 300  # samples nearest the move in the roadmap searched when no 
 ROADMAP_NEIGHBOURS = 12  # edges per roadmap node
 ROADMAP_ROUNDS = 200  # shortest-path searches (each checks the edges of its path) before giving up
 DEFAULT_RESOLUTION = 0.005  # [m] move resolution when the samples were checked without a margin
+MAX_CORNER_JOINTS = 8  # box corners (2^n - 2) are tried as vias up to this many joints
 BATCH = 8  # via candidates checked per parallel call
 LEVELS = (16, 4, 1)  # moves are checked at every 16th configuration, then every 4th, then all
 
@@ -165,32 +166,40 @@ class MoveChecker:
             return np.ones(0, dtype=bool)
         return self.free_moves(path[:-1], path[1:])
 
-    def vias(self, qa: np.ndarray, qb: np.ndarray, candidates: np.ndarray) -> list[np.ndarray] | None:
-        """One or two collision-free poses from `candidates` that make qa -> via(s) -> qb free.
+    def corners(self, qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+        """The collision-free corners of the joint box spanned by qa and qb (some joints at qa's
+        values, the rest at qb's): moving joint groups one after the other, e.g. fold, turn, unfold."""
+        n = len(qa)
+        masks = (np.arange(1, 2 ** n - 1)[:, None] >> np.arange(n)[None, :]) & 1
+        Q = np.where(masks.astype(bool), qb[None, :], qa[None, :])
+        Q = Q[np.abs(Q - qa).sum(1) > 0]
+        return Q[~self.hits(Q)] if len(Q) else Q
 
-        Candidates are tried nearest first (joint L1 detour); None when none of those tried works.
+    def vias(self, qa: np.ndarray, qb: np.ndarray, candidates: np.ndarray) -> list[np.ndarray] | None:
+        """Collision-free poses (the box corners between qa and qb, then `candidates`, collision-free
+        samples) that make qa -> via(s) -> qb free: one via, nearest first (joint L1 detour), else
+        a path over a roadmap. None when neither finds one.
         """
-        C = np.asarray(candidates, float)
+        qa, qb = np.asarray(qa, float), np.asarray(qb, float)
+        C = np.asarray(candidates, float).reshape(-1, len(qa))
+        if len(qa) <= MAX_CORNER_JOINTS:
+            C = np.vstack([self.corners(qa, qb), C])
         if not len(C):
             return None
         da, db = np.abs(C - qa).sum(1), np.abs(C - qb).sum(1)
         order = np.argsort(da + db, kind="stable")[:VIA_CANDIDATES]
-        from_a = np.zeros(len(C), dtype=bool)
-        to_b = np.zeros(len(C), dtype=bool)
         for s in range(0, len(order), BATCH):
             idx = order[s:s + BATCH]
             k = len(idx)
             ok = self.free_moves(np.vstack([np.repeat(qa[None], k, 0), C[idx]]),
                                  np.vstack([C[idx], np.repeat(qb[None], k, 0)]),
                                  np.concatenate([np.arange(k), np.arange(k)]), first=True)
-            from_a[idx], to_b[idx] = ok[:k], ok[k:]
             both = idx[ok[:k] & ok[k:]]
             if len(both):
                 return [C[both[0]]]
-        return self.roadmap(qa, qb, C, from_a, to_b)
+        return self.roadmap(qa, qb, C)
 
-    def roadmap(self, qa: np.ndarray, qb: np.ndarray, C: np.ndarray, from_a: np.ndarray,
-                to_b: np.ndarray) -> list[np.ndarray] | None:
+    def roadmap(self, qa: np.ndarray, qb: np.ndarray, C: np.ndarray) -> list[np.ndarray] | None:
         """Several vias: shortest path over a roadmap of the samples nearest the move, its edges
         (joint L1 nearest neighbours) checked lazily: only those on a shortest path, until one is free."""
         import heapq
@@ -204,17 +213,16 @@ class MoveChecker:
         near = np.array(list(dict.fromkeys(near_list)))
         nodes = np.vstack([qa, qb, C[near]])
         D = np.abs(nodes[:, None, :] - nodes[None, :, :]).sum(-1)
-        known: dict[tuple[int, int], bool] = {}
-        for k, c in enumerate(near):  # moves already checked by the single-via pass
-            if from_a[c]:
-                known[(0, k + 2)] = True
-            if to_b[c]:
-                known[(k + 2, 1)] = True
-        known[(0, 1)] = False
-        nbrs = np.argsort(D, axis=1)[:, 1:ROADMAP_NEIGHBOURS + 1]
-        edges = {(i, int(j)) for i in range(len(nodes)) for j in nbrs[i]}
-        edges |= {(j, i) for i, j in edges} | {(0, k + 2) for k in range(len(near)) if from_a[near[k]]}
-        edges |= {(k + 2, 1) for k in range(len(near)) if to_b[near[k]]}
+        m = len(near)  # the moves out of qa and into qb decide most: check them all up front
+        fa = self.free_moves(np.repeat(qa[None], m, 0), C[near])
+        fb = self.free_moves(C[near], np.repeat(qb[None], m, 0))
+        known: dict[tuple[int, int], bool] = {(0, 1): False, (1, 0): False}
+        for k in range(m):
+            known[(0, k + 2)] = known[(k + 2, 0)] = bool(fa[k])
+            known[(k + 2, 1)] = known[(1, k + 2)] = bool(fb[k])
+        nbrs = np.argsort(D[2:, 2:], axis=1)[:, 1:ROADMAP_NEIGHBOURS + 1] + 2
+        edges = {(i + 2, int(j)) for i in range(m) for j in nbrs[i]}
+        edges |= {(0, k + 2) for k in range(m) if fa[k]} | {(k + 2, 1) for k in range(m) if fb[k]}
         adj: dict[int, set[int]] = {}
         for i, j in edges:
             adj.setdefault(i, set()).add(j)
@@ -238,13 +246,12 @@ class MoveChecker:
             while path[-1] != 0:
                 path.append(prev[path[-1]])
             path = path[::-1]
-            todo = [(a, b) for a, b in zip(path[:-1], path[1:]) if known.get((min(a, b), max(a, b))) is None
-                    and known.get((a, b)) is None]
+            todo = [(a, b) for a, b in zip(path[:-1], path[1:]) if (a, b) not in known]
             if todo:
                 ok = self.free_moves(nodes[[a for a, _ in todo]], nodes[[b for _, b in todo]])
                 for (a, b), f in zip(todo, ok):
                     known[(a, b)] = known[(b, a)] = bool(f)
-            blocked = [(a, b) for a, b in zip(path[:-1], path[1:]) if not known.get((a, b), known.get((b, a)))]
+            blocked = [(a, b) for a, b in zip(path[:-1], path[1:]) if not known[(a, b)]]
             if not blocked:
                 return [nodes[i] for i in path[1:-1]]
             for a, b in blocked:
@@ -261,34 +268,33 @@ class PlanRow:
     kind: str
     sample: str
     q: np.ndarray
+    index: int = -1  # the pose's row in the set's (unordered) poses; -1 for via rows
 
 
-def insert_vias(checker: MoveChecker, rows: list[PlanRow], candidates: np.ndarray,
-                where: str) -> tuple[list[PlanRow], int]:
+def insert_vias(checker: MoveChecker, rows: list[PlanRow],
+                candidates: np.ndarray) -> tuple[list[PlanRow], int, list[tuple[PlanRow, PlanRow]]]:
     """The plan with via poses before every row whose straight move from the previous row collides.
 
-    Returns (rows, number of colliding moves). A move onto a measure pose from its approach pose
-    is never changed (it sets the joints' arrival side); the caller checks those beforehand.
+    Returns (rows, number of colliding moves, the moves (from, to) no via was found for: left
+    straight, for the caller to reorder or refuse). A move onto a measure pose from its approach
+    pose is never changed (it sets the joints' arrival side); the caller checks those beforehand.
     """
     if len(rows) < 2:
-        return rows, 0
+        return rows, 0, []
     free = checker.free_path(np.array([r.q for r in rows]))
     out = [rows[0]]
-    bad = 0
+    bad, failed = 0, []
     for i, ok in enumerate(free):
         nxt = rows[i + 1]
         if not ok:
             bad += 1
             found = checker.vias(rows[i].q, nxt.q, candidates)
             if found is None:
-                raise CalibError(f"no collision-free way found from pose {rows[i].pose} to {nxt.pose}: their "
-                                 "straight joint move collides and no via pose among the samples clears it; "
-                                 "sample more poses (sampling.per_joint or --random), or lower sampling.margin",
-                                 where)
-            for k, q in enumerate(found):
+                failed.append((rows[i], nxt))
+            for k, q in enumerate(found or []):
                 out.append(PlanRow(f"{nxt.pose}v{k + 1}", "via", "", np.asarray(q, float)))
         out.append(nxt)
-    return out, bad
+    return out, bad, failed
 
 
 def scene_for_samples(scene: CollisionScene, samples_header: dict) -> CollisionScene:

@@ -17,9 +17,11 @@ from typing import Any
 import numpy as np
 
 from .duration import Duration, MotionLimits, plan_duration
+from .errors import CalibError
 from .motion import MoveChecker, PlanRow, insert_vias
 from .travel import approach_poses, order_poses, travel
 
+REORDER_ROUNDS = 5  # plans tried when a move finds no via: drop that approach pose, or reorder
 
 @dataclass
 class Plan:
@@ -83,33 +85,67 @@ def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, l
                approach_direction: np.ndarray | None = None, joints: tuple[str, ...] = ()) -> Plan:
     """Order the poses Q (N, n), add approach and via poses, check every move, time the plan."""
     t0 = time.perf_counter()
+    checks0 = checker.checks if checker is not None else 0
     before = travel(Q, metric)
-    order = order_poses(Q, metric)
-    Q, sample_ids = Q[order], [sample_ids[i] for i in order]
-    after = travel(Q, metric)
     width = max(3, len(str(len(Q))))
-    rows: list[PlanRow] = []
     approach: dict[str, Any] = {"enabled": approach_step is not None}
+    A: list[np.ndarray | None] = [None] * len(Q)
     if approach_step is not None and approach_direction is not None:
         A, clamped = _approaches(checker, Q, lower, upper, approach_step, approach_direction)
-        for i, (q, a) in enumerate(zip(Q, A)):
-            if a is not None:
-                rows.append(PlanRow(f"{prefix}{i + 1:0{width}d}a", "approach", "", a))
-            rows.append(PlanRow(f"{prefix}{i + 1:0{width}d}", "measure", sample_ids[i], q))
         approach.update({
             "step": approach_step, "direction": {j: int(d) for j, d in zip(joints, approach_direction)},
-            "joints_at_limit": int(clamped.sum()), "poses_without_approach": sum(a is None for a in A),
+            "joints_at_limit": int(clamped.sum()),
             "note": "each approach row precedes its measure row; joints within step of their limit are "
                     "clamped there and do not arrive from the chosen side"})
+    checked = checker is not None and checker.scene.has_robot_geometry
+    avoid: set[tuple[int, int]] = set()
+    colliding, reordered = 0, 0
+    blamed: dict[int, int] = {}  # pose -> rounds in which a move to or from it found no way
+    dropped: list[int] = []
+    keep = np.ones(len(Q), dtype=bool)
+    for _ in range(REORDER_ROUNDS):
+        kept = np.flatnonzero(keep)
+        order = kept[order_poses(Q[kept], metric, avoid={(int(np.searchsorted(kept, a)), int(np.searchsorted(kept, b)))
+                                                         for a, b in avoid if keep[a] and keep[b]})]
+        rows: list[PlanRow] = []
+        for i, k in enumerate(order):
+            if A[k] is not None:
+                rows.append(PlanRow(f"{prefix}{i + 1:0{width}d}a", "approach", "", A[k], int(k)))
+            rows.append(PlanRow(f"{prefix}{i + 1:0{width}d}", "measure", sample_ids[k], Q[k], int(k)))
+        if not checked:
+            break
+        rows, colliding, failed = insert_vias(checker, rows, candidates)
+        if not failed:
+            break
+        for a, b in failed:  # no way found: arrive without the approach pose, or reorder
+            if b.kind == "approach" and A[b.index] is not None:
+                A[b.index] = None
+                continue
+            avoid.add((a.index, b.index))
+            for k in (a.index, b.index):
+                blamed[k] = blamed.get(k, 0) + 1
+            worst = max((a.index, b.index), key=lambda k: blamed[k])
+            if blamed[worst] >= 2 and keep.sum() > 2:  # a pose no order reaches: leave it out
+                keep[worst] = False
+                dropped.append(worst)
+        reordered += 1
     else:
-        rows = [PlanRow(f"{prefix}{i + 1:0{width}d}", "measure", sample_ids[i], q) for i, q in enumerate(Q)]
+        a, b = failed[0]
+        raise CalibError(f"no collision-free way found from pose {a.pose} to {b.pose}: their straight joint move "
+                         "collides, no via pose among the samples clears it and no other order avoids it; sample "
+                         "more poses (sampling.per_joint or --random), or lower sampling.margin", where)
+    after = travel(Q[order], metric)
+    approach["poses_without_approach"] = sum(a is None for a in A) if approach["enabled"] else 0
     warnings: list[str] = []
-    if checker is not None and checker.scene.has_robot_geometry:
-        checks0 = checker.checks
-        rows, colliding = insert_vias(checker, rows, candidates, where)
+    if dropped:
+        warnings.append(f"{len(dropped)} pose(s) left out of the plan (samples {', '.join(sample_ids[k] or '?' for k in dropped)}): "
+                        "no collision-free way found between them and the other poses")
+    if checked:
         moves = {"checked": True, "resolution": checker.resolution, "margin": checker.scene.margin,
                  "clearance": checker.clearance, "moves": len(rows) - 1, "colliding_straight": colliding,
-                 "via_poses": sum(r.kind == "via" for r in rows), "checks": checker.checks - checks0,
+                 "via_poses": sum(r.kind == "via" for r in rows), "reordered": reordered,
+                 "dropped_samples": [sample_ids[k] for k in dropped],
+                 "checks": checker.checks - checks0,
                  "lever_arms": {j: round(float(a), 4) for j, a in zip(joints, checker.arms)},
                  "note": "every move between consecutive rows is a straight joint move checked against self "
                          "and environment collisions every `resolution` m of motion of any robot point; along "
@@ -128,6 +164,6 @@ def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, l
     moves["path_sha256"] = path_sha256([r.pose for r in rows], Qp)
     moves["seconds"] = round(time.perf_counter() - t0, 3)
     trav = {"metric": metric, "unordered": before, "ordered": after,
-            "saved": (1 - after / before) if before > 0 else 0.0, "with_approach_and_vias": travel(Qp, metric)}
+            "saved": (1 - after / before) if before > 0 else 0.0, "with_approach": travel(Qp, metric)}
     duration = plan_duration(Qp, [r.kind for r in rows], limits)
     return Plan(rows, trav, approach, moves, duration, warnings)

@@ -102,16 +102,23 @@ def or_opt(order: np.ndarray, D: np.ndarray, free_start: bool = True) -> np.ndar
     return np.array(order)
 
 
-def order_poses(Q: np.ndarray, metric: str = "l1", start: np.ndarray | None = None) -> np.ndarray:
+def order_poses(Q: np.ndarray, metric: str = "l1", start: np.ndarray | None = None,
+                avoid: set[tuple[int, int]] | None = None) -> np.ndarray:
     """A short open path through the configurations Q (N, n): indices in measuring order.
 
     With `start` (a configuration, e.g. the robot's current one) the path begins at the pose
-    closest to it; otherwise at whichever pose gives the shortest path.
+    closest to it; otherwise at whichever pose gives the shortest path. Moves between the pairs
+    in `avoid` (indices into Q) are made so long that the path takes them only if it must.
     """
     n = len(Q)
     if n <= 2:
         return np.arange(n)
     D = distances(Q, metric)
+    if avoid:
+        big = 1e3 * (float(D.max()) + 1.0)
+        for a, b in avoid:
+            D[a, b] += big
+            D[b, a] += big
     free = start is None
     if free:
         starts = range(n)

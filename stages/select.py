@@ -133,6 +133,10 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
     ctx = load_context(run)
     header, ids, Q = load_samples(run, ctx)
     limits = motion_limits(ctx.cell, ctx.urdf, ctx.model)
+    if budget_s is not None and limits.missing:
+        raise CalibError(f"--budget needs the campaign's duration, but {limits.missing}", ctx.cell.path)
+    if limits.missing:
+        log.warning("expected duration unknown: %s", limits.missing)
     n_ident = len(ctx.identifiable)
     crit = criterion(criterion_name)
     meth = method(method_name) if set_name == "calibration" else None
@@ -232,6 +236,7 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
         plan = plan_of(Qsel, source_ids)
     for w in plan.warnings:
         log.warning(w)
+    n_poses = plan.count("measure")  # fewer when a pose no collision-free move reaches was left out
 
     frame = pd.DataFrame({"pose": [r.pose for r in plan.rows], "kind": plan.kinds,
                           "sample": [r.sample for r in plan.rows]})
