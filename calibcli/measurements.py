@@ -2,19 +2,20 @@
 
 Columns: pose, kind (measure|approach), status, time, q_<joint>..., <marker>_x/_y/_z...
 (tracker frame, blank when not seen), <marker>_std (spread [m], optional), dir_<joint>
-(sign of the joint's last motion: -1, 0 = unknown or no motion, +1).
+(sign of the joint's last motion: -1, 0 = unknown or no motion, +1); in a cell with fixed points
+also `point`: the fixed point the tool point sat in (blank on a tracker row).
 """
 
 from __future__ import annotations
 
-import io
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .artifacts import atomic_write_text, csv_header_text, make_header, split_csv_header
+from .artifacts import atomic_write_text, csv_header_text, make_header, parse_csv_body, read_csv, split_csv_header
+from .artifacts.measurements import TEXT_COLUMNS, Measurements
 from .errors import CalibError
 
 STATUSES = ("ok", "unreachable", "timeout", "tracker_lost", "too_noisy", "approach")
@@ -48,14 +49,15 @@ class Reading:
     std: np.ndarray | None = None  # (M,) spread of each marker over the reading [m]
     kind: str = "measure"
     message: str = ""
+    point: str = ""  # the fixed point the tool point sat in (a fixed-point row), else blank
 
 
-def columns(joints: list[str], markers: list[str]) -> list[str]:
+def columns(joints: list[str], markers: list[str], points: bool = False) -> list[str]:
     cols = ["pose", "kind", "status", "time"] + [f"q_{j}" for j in joints]
     for m in markers:
         cols += [f"{m}_x", f"{m}_y", f"{m}_z"]
-    cols += [f"{m}_std" for m in markers] + [f"dir_{j}" for j in joints] + ["message"]
-    return cols
+    cols += [f"{m}_std" for m in markers] + [f"dir_{j}" for j in joints]
+    return cols + (["point"] if points else []) + ["message"]
 
 
 def _fmt(v: float) -> str:
@@ -69,17 +71,18 @@ class MeasurementLog:
     path: Path
     joints: list[str]
     markers: list[str]
+    points: bool = False  # the file has a `point` column (the cell has fixed points)
     done: dict[str, str] = field(default_factory=dict)  # pose id -> status of rows on disk
     last_q: np.ndarray | None = None
     last_dir: np.ndarray | None = None
 
     @classmethod
     def open(cls, path: Path, joints: list[str], markers: list[str], header: dict,
-             restart: bool = False) -> "MeasurementLog":
+             restart: bool = False, points: bool = False) -> "MeasurementLog":
         """Create the file (header + column names, atomically) or resume an existing one."""
-        log = cls(Path(path), list(joints), list(markers))
+        log = cls(Path(path), list(joints), list(markers), points)
         if restart or not log.path.exists():
-            text = csv_header_text(header) + ",".join(columns(joints, markers)) + "\n"
+            text = csv_header_text(header) + ",".join(columns(joints, markers, points)) + "\n"
             atomic_write_text(log.path, text)
             return log
         log._resume(header)
@@ -100,9 +103,10 @@ class MeasurementLog:
             raise CalibError("was started from another plan (the selection changed since); "
                              "use --restart to measure the new plan", self.path)
         lines = body.strip().splitlines()
-        if not lines or lines[0].split(",") != columns(self.joints, self.markers):
+        if not lines or lines[0].split(",") != columns(self.joints, self.markers, self.points):
             raise CalibError("its columns do not match the model's joints and markers; use --restart", self.path)
-        frame = read_frame(self.path, body, self.joints, self.markers)
+        frame = read_frame(self.path, parse_csv_body(body, self.path, **Measurements.table_options()),
+                           self.joints, self.markers)
         self.done = dict(zip(frame["pose"], frame["status"]))
         if len(frame):
             self.last_q = frame[[f"q_{j}" for j in self.joints]].to_numpy(float)[-1]
@@ -117,7 +121,8 @@ class MeasurementLog:
         std = r.std if r.std is not None else np.full(len(self.markers), np.nan)
         cells = [r.pose, r.kind, r.status, f"{r.time:.6f}"] + [_fmt(v) for v in r.q]
         cells += [_fmt(v) for v in np.asarray(r.markers, float).ravel()]
-        cells += [_fmt(v) for v in std] + [f"{int(v)}" for v in d] + [r.message.replace(",", ";").replace("\n", " ")]
+        cells += [_fmt(v) for v in std] + [f"{int(v)}" for v in d] + ([r.point] if self.points else [])
+        cells += [r.message.replace(",", ";").replace("\n", " ")]
         with open(self.path, "a", encoding="utf-8", newline="\n") as f:
             f.write(",".join(cells) + "\n")
             f.flush()
@@ -131,12 +136,14 @@ def measurement_header(path: Path, driver: str, set_name: str, inputs: dict[str,
     return make_header("calib/measurements", path, inputs) | {"driver": driver, "set": set_name} | meta
 
 
-def read_frame(path: Path, body: str, joints: list[str], markers: list[str]):
-    """Parse a measurement body, refusing rows with text or NaN where numbers are due."""
+def read_frame(path: Path, frame, joints: list[str], markers: list[str]):
+    """Check a measurement table (read with Measurements.table_options), refusing text or NaN where
+    numbers are due; blank text cells read as ''."""
     import pandas as pd
 
-    frame = pd.read_csv(io.StringIO(body), dtype={"pose": str, "kind": str, "status": str, "message": str},
-                        keep_default_na=False, na_values={c: [""] for c in columns(joints, markers)[3:]})
+    for col in TEXT_COLUMNS:
+        if col in frame.columns:
+            frame[col] = frame[col].fillna("")
     need = ["q_" + j for j in joints] + [f"{m}_{c}" for m in markers for c in "xyz"]
     for col in need:
         if col not in frame.columns:
@@ -161,6 +168,19 @@ class MeasurementSet:
     P: np.ndarray  # (N, M, 3), NaN where not seen
     direction: np.ndarray  # (N, nj)
     std: np.ndarray  # (N, M) NaN when unknown
+    points: tuple[str, ...] = ()  # per row: the fixed point of a fixed-point row, "" for a tracker row
+
+    def subset(self, rows: np.ndarray) -> "MeasurementSet":
+        """The same set restricted to `rows` (indices or a mask)."""
+        idx = np.flatnonzero(rows) if np.asarray(rows).dtype == bool else np.asarray(rows, int)
+        return MeasurementSet(self.path, self.header, [self.poses[i] for i in idx], self.Q[idx], self.P[idx],
+                              self.direction[idx], self.std[idx],
+                              tuple(self.points[i] for i in idx) if self.points else ())
+
+    @property
+    def fixed_rows(self) -> np.ndarray:
+        """Which rows put the tool point into a fixed point."""
+        return np.array([bool(p) for p in self.points], bool) if self.points else np.zeros(len(self.poses), bool)
 
     @property
     def n_readings(self) -> int:
@@ -170,13 +190,9 @@ class MeasurementSet:
 def load_measurements(path: Path, joints: list[str], markers: list[str], rerun: str) -> MeasurementSet:
     """Read a measurement file and keep the rows measured with status ok."""
     path = Path(path)
-    if not path.is_file():
-        raise CalibError(f"not found; run `{rerun}` first", path)
-    header, body = split_csv_header(path.read_text(encoding="utf-8"), path)
-    if header.get("schema") != "calib/measurements":
-        raise CalibError(f"is not a calib measurement file (schema {header.get('schema')!r}); "
-                         "import it with `calib measure RUN --driver csv --file F`", path)
-    frame = read_frame(path, body, joints, markers)
+    header, frame = read_csv(path, Measurements.SCHEMA, rerun, check_schema_only=True, **Measurements.table_options())
+    Measurements.from_doc(header, path)  # validated: a one-line error naming the field
+    frame = read_frame(path, frame, joints, markers)
     frame = frame[(frame["status"] == "ok") & (frame["kind"] == "measure")]
     dup = frame["pose"][frame["pose"].duplicated()]
     if len(dup):
@@ -197,4 +213,5 @@ def load_measurements(path: Path, joints: list[str], markers: list[str], rerun: 
         raise CalibError(f"marker {markers[k]} is partly blank or infinite: give all three coordinates, or "
                          "leave all three blank when it was not seen", path,
                          f"pose {frame['pose'].iloc[row]}, column {markers[k]}_{axis}")
-    return MeasurementSet(path, header, list(frame["pose"]), Q, P, np.nan_to_num(D), S)
+    points = tuple(str(p).strip() for p in frame["point"]) if "point" in frame.columns else ()
+    return MeasurementSet(path, header, list(frame["pose"]), Q, P, np.nan_to_num(D), S, points)

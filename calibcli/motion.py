@@ -22,6 +22,7 @@ from .errors import CalibError
 VIA_CANDIDATES = 64  # collision-free samples tried as a single via pose, nearest first
 ROADMAP_NODES = 300  # samples nearest the move in the roadmap searched when no single via works
 ROADMAP_NEIGHBOURS = 12  # edges per roadmap node
+ROADMAP_ENDS = 40  # moves from the start and into the goal checked before the search
 ROADMAP_ROUNDS = 200  # shortest-path searches (each checks the edges of its path) before giving up
 DEFAULT_RESOLUTION = 0.005  # [m] move resolution when the samples were checked without a margin
 MAX_CORNER_JOINTS = 8  # box corners (2^n - 2) are tried as vias up to this many joints
@@ -176,16 +177,12 @@ class MoveChecker:
         return Q[~self.hits(Q)] if len(Q) else Q
 
     def vias(self, qa: np.ndarray, qb: np.ndarray, candidates: np.ndarray) -> list[np.ndarray] | None:
-        """Collision-free poses (the box corners between qa and qb, then `candidates`, collision-free
-        samples) that make qa -> via(s) -> qb free: one via, nearest first (joint L1 detour), else
-        a path over a roadmap. None when neither finds one.
+        """Collision-free poses that make qa -> via(s) -> qb free: one of `candidates` (collision-free
+        samples), nearest first (joint L1 detour), else a path over a roadmap of the samples and the
+        box corners between qa and qb. None when neither finds one.
         """
         qa, qb = np.asarray(qa, float), np.asarray(qb, float)
         C = np.asarray(candidates, float).reshape(-1, len(qa))
-        if len(qa) <= MAX_CORNER_JOINTS:
-            C = np.vstack([self.corners(qa, qb), C])
-        if not len(C):
-            return None
         da, db = np.abs(C - qa).sum(1), np.abs(C - qb).sum(1)
         order = np.argsort(da + db, kind="stable")[:VIA_CANDIDATES]
         for s in range(0, len(order), BATCH):
@@ -197,15 +194,17 @@ class MoveChecker:
             both = idx[ok[:k] & ok[k:]]
             if len(both):
                 return [C[both[0]]]
-        return self.roadmap(qa, qb, C)
+        K = self.corners(qa, qb) if len(qa) <= MAX_CORNER_JOINTS else np.zeros((0, len(qa)))
+        return self.roadmap(qa, qb, np.vstack([K, C]), len(K)) if len(K) + len(C) else None
 
-    def roadmap(self, qa: np.ndarray, qb: np.ndarray, C: np.ndarray) -> list[np.ndarray] | None:
+    def roadmap(self, qa: np.ndarray, qb: np.ndarray, C: np.ndarray, lead: int = 0) -> list[np.ndarray] | None:
         """Several vias: shortest path over a roadmap of the samples nearest the move, its edges
-        (joint L1 nearest neighbours) checked lazily: only those on a shortest path, until one is free."""
+        (joint L1 nearest neighbours) checked lazily: only those on a shortest path, until one is free.
+        The first `lead` rows of C are always nodes."""
         import heapq
 
-        near_list: list[int] = []  # the samples nearest five points along the move, both ends included
-        for t in np.linspace(0.0, 1.0, 5):
+        near_list: list[int] = list(range(lead))
+        for t in np.linspace(0.0, 1.0, 5):  # the samples nearest five points along the move, ends included
             ranked = np.argsort(np.abs(C - (qa + t * (qb - qa))).sum(1), kind="stable")
             near_list += [int(i) for i in ranked[:ROADMAP_NODES // 10]]
         rng = np.random.default_rng(0)  # and as many spread over all samples: ways around the obstacle
@@ -213,16 +212,17 @@ class MoveChecker:
         near = np.array(list(dict.fromkeys(near_list)))
         nodes = np.vstack([qa, qb, C[near]])
         D = np.abs(nodes[:, None, :] - nodes[None, :, :]).sum(-1)
-        m = len(near)  # the moves out of qa and into qb decide most: check them all up front
-        fa = self.free_moves(np.repeat(qa[None], m, 0), C[near])
-        fb = self.free_moves(C[near], np.repeat(qb[None], m, 0))
+        m = len(near)  # moves out of qa and into qb: the nearest checked up front, the rest lazily
         known: dict[tuple[int, int], bool] = {(0, 1): False, (1, 0): False}
-        for k in range(m):
-            known[(0, k + 2)] = known[(k + 2, 0)] = bool(fa[k])
-            known[(k + 2, 1)] = known[(1, k + 2)] = bool(fb[k])
+        for end, col in ((0, D[0, 2:]), (1, D[1, 2:])):
+            k = np.argsort(col, kind="stable")[:ROADMAP_ENDS] + 2
+            ends = np.repeat(nodes[end][None], len(k), 0)
+            ok = self.free_moves(ends, nodes[k]) if end == 0 else self.free_moves(nodes[k], ends)
+            for j, f in zip(k, ok):
+                known[(end, int(j))] = known[(int(j), end)] = bool(f)
         nbrs = np.argsort(D[2:, 2:], axis=1)[:, 1:ROADMAP_NEIGHBOURS + 1] + 2
         edges = {(i + 2, int(j)) for i in range(m) for j in nbrs[i]}
-        edges |= {(0, k + 2) for k in range(m) if fa[k]} | {(k + 2, 1) for k in range(m) if fb[k]}
+        edges |= {(e, k + 2) for e in (0, 1) for k in range(m) if known.get((e, k + 2), True)}
         adj: dict[int, set[int]] = {}
         for i, j in edges:
             adj.setdefault(i, set()).add(j)

@@ -33,6 +33,7 @@ class Plan:
     moves: dict[str, Any]
     duration: Duration
     warnings: list[str] = field(default_factory=list)
+    seconds: float = 0.0  # time spent ordering and checking (goes to the header's timing line)
 
     @property
     def Q(self) -> np.ndarray:
@@ -162,8 +163,7 @@ def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, l
         warnings.append(f"moves between poses are not collision-checked: {moves['reason']}")
     Qp = np.array([r.q for r in rows])
     moves["path_sha256"] = path_sha256([r.pose for r in rows], Qp)
-    moves["seconds"] = round(time.perf_counter() - t0, 3)
     trav = {"metric": metric, "unordered": before, "ordered": after,
             "saved": (1 - after / before) if before > 0 else 0.0, "with_approach": travel(Qp, metric)}
     duration = plan_duration(Qp, [r.kind for r in rows], limits)
-    return Plan(rows, trav, approach, moves, duration, warnings)
+    return Plan(rows, trav, approach, moves, duration, warnings, round(time.perf_counter() - t0, 3))

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .artifacts import check_header, input_path, read_yaml
+from .artifacts import check_header, check_schema, input_path, read_yaml
+from .artifacts.model import Model
 from .cell import Cell, load_cell
 from .errors import CalibError
 from .kinematics import KinematicModel, build_model
@@ -37,6 +38,7 @@ VERIFICATION_FIGURE = "verification.png"  # calib verify and the report
 MARKER_ERRORS_FIGURE = "errors-per-marker.png"
 HISTOGRAM_FIGURE = "error-histogram.png"
 RESIDUALS_FIGURE = "residuals.png"
+FIXED_POINTS_FIGURE = "fixed-points-{}.png"  # one per tool position: consistency before/after (calib verify)
 FIGURES = {  # file -> what it shows
     SAMPLES_FIGURE: "the sampled configurations",
     VERIFICATION_FIGURE: "error per verification pose",
@@ -63,9 +65,15 @@ def measurement_path(run: Path, set_name: str) -> Path:
     return run / MEASUREMENTS / f"{set_name}.csv"
 
 
+def fixed_points_figure(group: str) -> str:
+    """The figure of one tool position (or the cell's own fixed points) of `calib verify`."""
+    return FIXED_POINTS_FIGURE.format("".join(c if c.isalnum() or c in "-_." else "_" for c in group))
+
+
 def report_path(run: Path, name: str = REPORT_INDEX) -> Path:
-    """RUN/report/<name>: the report page, or one of FIGURES."""
-    if name != REPORT_INDEX and name not in FIGURES:
+    """RUN/report/<name>: the report page, one of FIGURES, or a tool position's figure."""
+    prefix, _, suffix = FIXED_POINTS_FIGURE.partition("{}")
+    if name != REPORT_INDEX and name not in FIGURES and not (name.startswith(prefix) and name.endswith(suffix)):
         raise ValueError(f"{name} is not a report file; add it to calibcli.run.FIGURES")
     return run / REPORT / name
 
@@ -124,12 +132,15 @@ def load_context(run: str | Path) -> RunContext:
     """Read RUN/model.yaml, refuse it when cell or URDF changed, rebuild the model."""
     run = Path(run)
     path = run / MODEL
-    doc = read_yaml(path, "calib/model", rerun=f"calib model {run} --cell CELL.yaml", check_inputs=False)
+    rerun = Model.remake(run)
+    doc = read_yaml(path, Model.SCHEMA, rerun=rerun, check_inputs=False)
+    check_schema(path, doc, Model.SCHEMA, rerun)
+    Model.from_doc(doc, path)  # validated: a one-line error naming the field
     try:
         cell_path = input_path(path, doc, "cell")
     except (KeyError, TypeError):
         raise CalibError(f"is not a model artifact; rerun `calib model {run} --cell CELL.yaml`", path) from None
-    check_header(path, doc, "calib/model", rerun=f"calib model {run} --cell {os.path.relpath(cell_path)}")
+    check_header(path, doc, Model.SCHEMA, rerun=f"calib model {run} --cell {os.path.relpath(cell_path)}")
     cell = load_cell(cell_path)
     urdf_path = input_path(path, doc, "urdf")
     urdf = parse_urdf(urdf_path.read_text(encoding="utf-8"), str(urdf_path))

@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from calibcli.artifacts import read_csv, sha256_file
+from calibcli.artifacts import sha256_file
+from calibcli.artifacts.selection import Selection
 from calibcli.drivers import PlannedPose, load_driver
 from calibcli.drivers.path import MoveGuard, remaining, with_lead_in
 from calibcli.duration import Duration, format_duration, motion_limits, plan_duration
@@ -61,8 +62,9 @@ def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> t
     sel = selection_path(ctx.run, set_name)
     joints = list(ctx.model.joint_names)
     if sel.exists() and poses is None:
-        rerun = f"calib select {ctx.run}" + (" --set verification" if set_name == "verification" else "")
-        header, frame = read_csv(sel, "calib/selection", rerun=rerun)
+        rerun = Selection.remake(ctx.run, set_name)
+        selection = Selection.read(sel, rerun=rerun)
+        frame = selection.table
         cols = [f"q_{j}" for j in joints]
         missing = [c for c in cols if c not in frame.columns]
         if missing:
@@ -70,15 +72,15 @@ def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> t
         kinds = frame["kind"] if "kind" in frame.columns else ["measure"] * len(frame)
         plan = [PlannedPose(str(p), row.astype(float), str(k))
                 for p, row, k in zip(frame["pose"], frame[cols].to_numpy(float), kinds)]
-        moves = header.get("moves") or {"checked": False}
+        moves = selection.moves or {"checked": False}
         if moves.get("path_sha256") and path_sha256([p.pose for p in plan], frame[cols].to_numpy(float)) \
                 != moves["path_sha256"]:
             raise CalibError(f"its rows were edited after `calib select` checked the moves between them; rerun "
                              f"`{rerun}`", sel)
         info = {"source": sel.name, "sha256": sha256_file(sel),
                 "moves": {k: moves.get(k) for k in ("checked", "resolution", "clearance", "path_sha256")}}
-        if (header.get("duration") or {}).get("total_s") is not None:
-            info["expected_s"] = header["duration"]["total_s"]
+        if (selection.duration or {}).get("total_s") is not None:
+            info["expected_s"] = selection.duration["total_s"]
         return plan, info
     if poses is None:
         raise CalibError(f"no {sel.name} in the run: run `calib select {ctx.run}` first, or give --poses N "
@@ -112,7 +114,8 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
     header_meta: dict[str, Any] = {"plan": plan_info, "joints": joints, "markers": markers} | drv.meta()
     try:
         mlog = MeasurementLog.open(out, joints, markers,
-                                   measurement_header(out, driver, set_name, inputs, header_meta), restart=restart)
+                                   measurement_header(out, driver, set_name, inputs, header_meta), restart=restart,
+                                   points=not ctx.cell.fixed_points.empty)
     except BaseException:
         drv.close()
         raise
@@ -162,7 +165,7 @@ def _import(ctx: RunContext, cls, set_name: str, options: dict, out: Path, t0: f
         inputs = {"model": ctx.run / MODEL} | ({"source": source} if source and source.is_file() else {})
         header = measurement_header(out, cls.name, set_name, inputs,
                                     {"plan": {"source": "import"}, "joints": joints, "markers": markers} | drv.meta())
-        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True)
+        mlog = MeasurementLog.open(tmp, joints, markers, header, restart=True, points=not ctx.cell.fixed_points.empty)
         n = 0
         for reading in drv.readings([]):
             mlog.append(reading)

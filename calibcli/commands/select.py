@@ -38,7 +38,6 @@ def command(
                                                     "between two checks of a move [m] (default: half the margin)."),
 ) -> None:
     """Choose the poses to measure, order them to cut travel, write selection.csv."""
-    from calibcli.duration import format_duration
     from stages.model import ensure_model
     from stages.select import run_select
 
@@ -59,20 +58,8 @@ def command(
     saved = 100 * (1 - res.travel_after / res.travel_before) if res.travel_before > 0 else 0.0
     rows += [["travel unordered", f"{res.travel_before:.2f}"], ["travel ordered", f"{res.travel_after:.2f}"],
              ["travel saved", f"{saved:.0f} %"], ["approach poses", res.approach_rows]]
-    mv = res.moves or {}
-    if mv.get("checked"):
-        rows += [["moves checked", f"{mv['moves']} (every {1e3 * mv['resolution']:.3g} mm of motion, "
-                                   f"clearance >= {1e3 * mv['clearance']:.3g} mm)"],
-                 ["straight moves that collided", f"{mv['colliding_straight']} -> {res.via_rows} via poses"]]
-    else:
-        rows.append(["moves checked", f"no: {mv.get('reason', '')}"])
-    rows.append(["expected campaign time", format_duration(res.expected_s)])
-    if res.budget:
-        b = res.budget
-        inc = b.get("error_increase")
-        rows.append(["budget", f"{format_duration(b['budget_s'])}: {b['poses']} of {b['unbudgeted_poses']} poses"])
-        rows.append(["expected error (first order)",
-                     f"{1e3 * b['expected_error_m']:.3g} mm vs {1e3 * b['unbudgeted_expected_error_m']:.3g} mm "
-                     f"with {b['unbudgeted_poses']} poses" + (f" (+{100 * inc:.0f} %)" if inc is not None else "")])
+    from calibcli.artifacts.selection import Selection
+
+    rows += [list(r) for r in Selection.read(res.path, check_inputs=False).motion_rows()]
     rows.append(["seconds", f"{res.seconds:.2f}"])
     print_table(f"{res.path}", ["selection", "value"], rows)
