@@ -126,7 +126,7 @@ def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, l
             for k in (a.index, b.index):
                 blamed[k] = blamed.get(k, 0) + 1
             worst = max((a.index, b.index), key=lambda k: blamed[k])
-            if blamed[worst] >= 2 and keep.sum() > 2:  # a pose no order reaches: leave it out
+            if blamed[worst] >= 2 and keep[worst] and keep.sum() > 2:  # a pose no order reaches: leave it out
                 keep[worst] = False
                 dropped.append(worst)
         reordered += 1

@@ -186,15 +186,17 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
         if budget_s is None:
             choose(count)
         else:
-            minimum = int(np.ceil(n_ident / (3 * ctx.model.n_markers))) + 1
+            minimum = int(np.ceil(n_ident / (3 * len(ctx.model.marker_names)))) + 1
             fit = fit_budget(budget_s, count, min(minimum, count), choose)
-            noise, nm = ctx.cell.tracker_noise, ctx.model.n_markers
+            noise, nm = ctx.cell.tracker_noise, len(ctx.model.marker_names)
             full = tried.get(count) or (meth.select(design, count, crit, np.random.default_rng(seed), iterations),)
             meta_extra["budget"] = fit.describe(
                 count, expected_error(design, full[0].indices, noise, nm),
                 expected_error(design, tried[fit.count][0].indices, noise, nm), tried[fit.count][1].duration.total)
             count = fit.count
         result, plan = tried[count]
+        if "budget" in meta_extra:
+            meta_extra["budget"]["poses"] = plan.count("measure")
         value = design.value(result.indices, crit)
         baseline = random_baseline(design, count, crit, seed)
         meta_extra["search_s"] = round(time.perf_counter() - t_search, 4)

@@ -96,3 +96,14 @@ def make_run(root: Path, **overrides) -> Path:
     run = root / "run"
     run_model(run, cell)
     return run
+
+
+def cluttered_obstacles() -> list[dict]:
+    """Six pillars around the arm3 and a shelf over the table: many straight moves collide."""
+    import math
+
+    pillars = [{"name": f"pillar{k}", "shape": "cylinder", "radius": 0.04, "length": 1.2,
+                "pose": {"xyz": [round(0.45 * math.cos(a), 6), round(0.45 * math.sin(a), 6), 0.6]}}
+               for k, a in enumerate(0.3 + k * math.pi / 3 for k in range(6))]
+    return [{"name": "table", "shape": "box", "size": [2.0, 2.0, 0.05], "pose": {"xyz": [0, 0, -0.025]}},
+            {"name": "shelf", "shape": "box", "size": [0.3, 0.6, 0.03], "pose": {"xyz": [-0.5, 0.0, 0.45]}}] + pillars

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import EXAMPLES
-from design_fixtures import ARM_URDF, make_run
+from design_fixtures import ARM_URDF, cluttered_obstacles, make_run
 
 from calibcli.artifacts import read_csv
 from calibcli.collision import build_scene
@@ -150,12 +150,7 @@ def test_example_plans_resampled_densely(example_plans):
 
 def test_cluttered_cell(tmp_path):
     """Pillars around a small arm: many straight moves collide; the plan's moves all clear."""
-    pillars = [{"name": f"pillar{k}", "shape": "cylinder", "radius": 0.04, "length": 1.2,
-                "pose": {"xyz": [float(0.45 * np.cos(a)), float(0.45 * np.sin(a)), 0.6]}}
-               for k, a in enumerate(np.linspace(0, 2 * np.pi, 7)[:-1] + 0.3)]
-    obstacles = [{"name": "table", "shape": "box", "size": [2.0, 2.0, 0.05], "pose": {"xyz": [0, 0, -0.025]}},
-                 {"name": "shelf", "shape": "box", "size": [0.3, 0.6, 0.03], "pose": {"xyz": [-0.5, 0.0, 0.45]}}]
-    run = make_run(tmp_path, obstacles=obstacles + pillars,
+    run = make_run(tmp_path, obstacles=cluttered_obstacles(),
                    sampling={"per_joint": 9, "seed": 3, "margin": 0.01})
     run_sample(run, plot=False)
     res = run_select(run, count=20, approach=True)
