@@ -32,12 +32,14 @@ REPORT_INDEX = "index.html"  # in REPORT/
 TRUTH = "sim_truth.yaml"  # written by the simulated driver; identify never reads it
 SETS = ("calibration", "verification")
 SELECTIONS = {"calibration": SELECTION, "verification": "selection-verification.csv"}
+SELECTION_ADD = "selection-add.csv"  # calib select --add: the next poses that most shrink the uncertainty
 # figures in REPORT/ (PNG files next to the page)
 SAMPLES_FIGURE = "samples.png"  # calib sample
 VERIFICATION_FIGURE = "verification.png"  # calib verify and the report
 MARKER_ERRORS_FIGURE = "errors-per-marker.png"
 HISTOGRAM_FIGURE = "error-histogram.png"
 RESIDUALS_FIGURE = "residuals.png"
+UNCERTAINTY_FIGURE = "uncertainty.png"  # the report's workspace map of the predicted uncertainty
 FIXED_POINTS_FIGURE = "fixed-points-{}.png"  # one per tool position: consistency before/after (calib verify)
 FIGURES = {  # file -> what it shows
     SAMPLES_FIGURE: "the sampled configurations",
@@ -45,6 +47,7 @@ FIGURES = {  # file -> what it shows
     MARKER_ERRORS_FIGURE: "error per marker and pose",
     HISTOGRAM_FIGURE: "histogram of the verification errors",
     RESIDUALS_FIGURE: "calibration residuals per marker",
+    UNCERTAINTY_FIGURE: "predicted tool position uncertainty over the workspace",
 }
 
 
@@ -83,6 +86,7 @@ ARTIFACTS: tuple[tuple[str, str, str], ...] = (
     (MODEL, "calib/model", "model"),
     (SAMPLES, "calib/samples", "sample"),
     *((SELECTIONS[s], "calib/selection", "select") for s in SETS),
+    (SELECTION_ADD, "calib/selection", "select"),
     *((f"{MEASUREMENTS}/{s}.csv", "calib/measurements", "measure") for s in SETS),
     (IDENTIFIED, "calib/identified", "identify"),
     (VERIFICATION, "calib/verification", "verify"),
