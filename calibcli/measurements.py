@@ -1,6 +1,6 @@
 """Measurement files: one row per visited pose, appended and flushed as it is measured.
 
-Columns: pose, kind (measure|approach), status, time, q_<joint>..., <marker>_x/_y/_z...
+Columns: pose, kind (measure|approach|via), status, time, q_<joint>..., <marker>_x/_y/_z...
 (tracker frame, blank when not seen), <marker>_std (spread [m], optional), dir_<joint>
 (sign of the joint's last motion: -1, 0 = unknown or no motion, +1); in a cell with fixed points
 also `point`: the fixed point the tool point sat in (blank on a tracker row).
@@ -8,15 +8,25 @@ also `point`: the fixed point the tool point sat in (blank on a tracker row).
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from .artifacts import atomic_write_text, csv_header_text, make_header, parse_csv_body, read_csv, split_csv_header
+from .artifacts import (
+    atomic_write_text,
+    csv_header_text,
+    make_header,
+    parse_csv_body,
+    read_csv,
+    split_csv_header,
+    temp_beside,
+)
 from .artifacts.measurements import TEXT_COLUMNS, Measurements
-from .errors import CalibError
+from .errors import CalibError, clip
 
 STATUSES = ("ok", "unreachable", "timeout", "tracker_lost", "too_noisy", "approach")
 DIRECTION_TOL = 1e-6  # [rad or m] a joint that moved less than this has no new approach side
@@ -61,7 +71,10 @@ def columns(joints: list[str], markers: list[str], points: bool = False) -> list
 
 
 def _fmt(v: float) -> str:
-    return "" if v is None or not np.isfinite(v) else f"{v:.10g}"
+    if v is None:
+        return ""
+    f = float(v)
+    return f"{f:.10g}" if math.isfinite(f) else ""
 
 
 @dataclass
@@ -75,15 +88,28 @@ class MeasurementLog:
     done: dict[str, str] = field(default_factory=dict)  # pose id -> status of rows on disk
     last_q: np.ndarray | None = None
     last_dir: np.ndarray | None = None
+    sync: bool = True  # fsync every row (a live campaign); False: one fsync in close() (an import)
+    pending: Path | None = None  # a restarted campaign's new file, until its first row exists
+    _file: Any = field(default=None, repr=False)
 
     @classmethod
     def open(cls, path: Path, joints: list[str], markers: list[str], header: dict,
-             restart: bool = False, points: bool = False) -> "MeasurementLog":
-        """Create the file (header + column names, atomically) or resume an existing one."""
-        log = cls(Path(path), list(joints), list(markers), points)
+             restart: bool = False, points: bool = False, sync: bool = True) -> "MeasurementLog":
+        """Create the file (header + column names, atomically) or resume an existing one.
+
+        With restart, an existing file stays as it is until the first new row is written: the
+        new campaign grows in a temp file that replaces it then (a start that fails loses nothing).
+        """
+        log = cls(Path(path), list(joints), list(markers), points, sync=sync)
+        for stale in log.path.parent.glob(f".{log.path.name}.*.restart.tmp"):  # left by a killed restart
+            stale.unlink(missing_ok=True)
         if restart or not log.path.exists():
             text = csv_header_text(header) + ",".join(columns(joints, markers, points)) + "\n"
-            atomic_write_text(log.path, text)
+            if log.path.exists():
+                log.pending = temp_beside(log.path, ".restart.tmp")
+                atomic_write_text(log.pending, text)
+            else:
+                atomic_write_text(log.path, text)
             return log
         log._resume(header)
         return log
@@ -123,13 +149,31 @@ class MeasurementLog:
         cells += [_fmt(v) for v in np.asarray(r.markers, float).ravel()]
         cells += [_fmt(v) for v in std] + [f"{int(v)}" for v in d] + ([r.point] if self.points else [])
         cells += [r.message.replace(",", ";").replace("\n", " ")]
-        with open(self.path, "a", encoding="utf-8", newline="\n") as f:
-            f.write(",".join(cells) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
+        target = self.pending or self.path
+        if self._file is None:
+            self._file = open(target, "a", encoding="utf-8", newline="\n")  # noqa: SIM115 - closed in close()
+        self._file.write(",".join(cells) + "\n")
+        self._file.flush()
+        if self.sync or self.pending is not None:
+            os.fsync(self._file.fileno())
+        if self.pending is not None:  # the restarted campaign has its first row: it replaces the old one
+            os.replace(self.pending, self.path)
+            self.pending = None
         self.done[r.pose] = r.status
         self.last_q = np.asarray(r.q, float)
         self.last_dir = d
+
+
+    def close(self) -> None:
+        """Flush the rows to disk; a restart that never got its first row leaves the old file as it was."""
+        if self._file is not None:
+            self._file.flush()
+            os.fsync(self._file.fileno())
+            self._file.close()
+            self._file = None
+        if self.pending is not None:
+            self.pending.unlink(missing_ok=True)
+            self.pending = None
 
 
 def measurement_header(path: Path, driver: str, set_name: str, inputs: dict[str, Path], meta: dict) -> dict:
@@ -148,12 +192,16 @@ def read_frame(path: Path, frame, joints: list[str], markers: list[str]):
     for col in need:
         if col not in frame.columns:
             raise CalibError(f"column '{col}' is missing", path)
-    for col in need + [f"dir_{j}" for j in joints if f"dir_{j}" in frame.columns]:
+    for col in [c for c in frame.columns if c not in TEXT_COLUMNS]:  # every number column (std, dir_, time too)
         # text read as object (pandas 2) or str (pandas 3) dtype; an empty body reads as text
         if not pd.api.types.is_numeric_dtype(frame[col]) and len(frame):
-            bad = pd.to_numeric(frame[col], errors="coerce").isna() & (frame[col] != "")
-            row = int(np.argmax(bad.to_numpy()))
-            raise CalibError(f"'{frame[col].iloc[row]}' is not a number", path, f"row {row + 1}, column {col}")
+            numbers = pd.to_numeric(frame[col], errors="coerce")
+            bad = (numbers.isna() & frame[col].notna() & (frame[col] != "")).to_numpy()
+            if bad.any():
+                row = int(np.argmax(bad))
+                raise CalibError(f"{clip(repr(frame[col].iloc[row]), 80)} is not a number", path,
+                                 f"row {row + 1}, column {col}")
+            frame[col] = numbers
     return frame
 
 

@@ -13,9 +13,11 @@ import numpy as np
 
 from calibcli.artifacts import write_csv
 from calibcli.calibrated import load_calibrated, visiting_directions
-from calibcli.drivers.csvfile import check_joint_values
 from calibcli.errors import CalibError
+from calibcli.outputs import check_output
+from calibcli.reading_checks import check_joint_values
 from calibcli.run import IDENTIFIED, MODEL, PREDICTIONS, load_context
+from calibcli.runlock import writes_run
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,7 @@ def _quaternion(R: np.ndarray) -> np.ndarray:
     return q if w >= 0 else -q
 
 
+@writes_run("predict")
 def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> PredictResult:
     """Predict marker positions and tool poses (tracker frame) for each row of a joint CSV."""
     import pandas as pd
@@ -76,7 +79,7 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
     for j, m in enumerate(ctx.model.marker_names):
         out_frame[f"{m}_u95"] = U[:, j]
     out_frame["tool_u95"] = U_tool
-    path = out or run / PREDICTIONS
+    path = check_output(out, run, run / PREDICTIONS) if out else run / PREDICTIONS
     write_csv(path, "calib/predictions", out_frame,
               {"model": run / MODEL, "identified": run / IDENTIFIED, "joints": joints_file},
               {"frame": "tracker", "tool_link": ctx.cell.tool_link,

@@ -26,6 +26,7 @@ from calibcli.artifacts.selection import Selection
 from calibcli.errors import CalibError
 from calibcli.observability import O1, criterion, jacobian_blocks, make_design
 from calibcli.run import MODEL, SAMPLES, SELECTION, RunContext, load_context, selection_path
+from calibcli.runlock import writes_run
 from calibcli.search import method, random_baseline
 from calibcli.travel import METRICS
 
@@ -101,6 +102,7 @@ def read_poses_file(path: Path, ctx: RunContext) -> np.ndarray:
     return Q
 
 
+@writes_run("select")
 def run_select(run: Path, count: int | None = None, method_name: str = "greedy", criterion_name: str = "O1",
                iterations: int = DEFAULT_ITERATIONS, seed: int = 0, set_name: str = "calibration",
                poses_file: Path | None = None, candidates: int = DEFAULT_CANDIDATES, approach: bool = False,
