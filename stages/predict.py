@@ -79,6 +79,7 @@ def run_predict(run: Path, joints_file: Path, out: Path | None = None) -> Predic
     path = out or run / PREDICTIONS
     write_csv(path, "calib/predictions", out_frame,
               {"model": run / MODEL, "identified": run / IDENTIFIED, "joints": joints_file},
-              {"frame": "tracker", "tool_link": ctx.cell.tool_link,
+              {"frame": ctx.cell.base_link if ctx.doc["identifiability"].get("base") else "tracker",  # tracker-free
+               "tool_link": ctx.cell.tool_link,
                "u95": "95 % bound [m] of each predicted position from the identified parameters' covariance"})
     return PredictResult(path, len(Q))

@@ -7,7 +7,7 @@ robot:
   tool_link: ball_link          # the ball centre: a nominal guess in the URDF
   dynamics: franka_panda
 markers:
-  ball: [0.0, 0.0, 0.0]         # the tool point, in ball_link
+  ball_centre: [0.0, 0.0, 0.0]  # the tool point, in ball_link (a marker named "ball" would clash with the URDF's ball_joint on export)
 artefacts:
   sockets:                      # every tool position P gives points P/hole_0 and P/hole_1
     points: [hole_0, hole_1]

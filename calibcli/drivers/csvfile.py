@@ -8,6 +8,8 @@ the tracker frame (blank = not seen). A map YAML names other columns:
     markers: {p1: [x1, y1, z1]}       # model marker -> its three columns
     std: {column: marker_std_mm, scale: 0.001}   # marker spread, one column for all markers
     scale: {length: 0.001}            # multiply marker coordinates (e.g. mm -> m)
+In a cell with fixed points a `point` column names the fixed point a row's tool point sat in (its
+marker columns blank or absent); tracker rows leave it blank.
 """
 
 from __future__ import annotations
@@ -152,9 +154,20 @@ class CsvDriver(Driver):
                 raise CalibError(f"maps marker '{key}', which the cell does not define; markers are: "
                                  + ", ".join(m.marker_names), getattr(self, "map_path", self.path), "field markers")
         jcols = [self._column(frame, [jmap[j]] if j in jmap else [f"q_{j}", j], f"joint {j}") for j in m.joint_names]
+        # a `point` column (cells with fixed points): its non-blank rows put the tool point into that
+        # fixed point and need no marker columns
+        points = [("" if pd.isna(v) else str(v).strip()) for v in frame["point"]] if "point" in frame.columns \
+            else [""] * len(frame)
+        if any(points) and self.ctx.cell.fixed_points.empty:
+            i = next(i for i, p in enumerate(points) if p)
+            raise CalibError(f"names fixed point '{points[i]}', but the cell has no fixed points (docs/cell.md)",
+                             self.path, f"row {i + 2}, column point")
         mcols = []
         for name in m.marker_names:
             cols = mmap.get(name, [f"{name}_{c}" for c in "xyz"])
+            if all(points) and not any(c in frame.columns for c in cols):
+                mcols.append(None)  # fixed-point rows only: no tracker columns at all
+                continue
             for c in cols:
                 if c not in frame.columns:
                     raise CalibError(f"no column '{c}' for marker {name}; add it or map it with --map", self.path)
@@ -186,7 +199,8 @@ class CsvDriver(Driver):
         Q = np.stack([numbers(c, False, "every pose needs finite joint values") for c in jcols], axis=1)
         check_joint_values(Q, self.ctx, self.path, row_names, jcols)
         length_scale = float((self.map.get("scale") or {}).get("length", 1.0))
-        P = np.stack([np.stack([numbers(c, True, "give the coordinate in metres, or leave it blank when the marker "
+        P = np.stack([np.full((len(frame), 3), np.nan) if cols is None else
+                      np.stack([numbers(c, True, "give the coordinate in metres, or leave it blank when the marker "
                                         "was not seen") for c in cols], axis=1) for cols in mcols], axis=1) * length_scale
         partial = np.isnan(P).any(axis=2) & ~np.isnan(P).all(axis=2)
         if partial.any():
@@ -194,12 +208,12 @@ class CsvDriver(Driver):
             col = next(c for c, v in zip(mcols[k], P[i, k]) if np.isnan(v))
             raise CalibError(f"marker {m.marker_names[k]} has some coordinates blank; leave all three blank "
                              "when it was not seen", self.path, f"row {row_names[i]}, column {col}")
-        lost = np.isnan(P[..., 0]).all(axis=1)
+        lost = np.isnan(P[..., 0]).all(axis=1) & ~np.array([bool(p) for p in points])
         if lost.any():
             i = int(np.argmax(lost))
             raise CalibError("no marker was seen in this row; remove the row or fill in the markers",
                              self.path, f"row {row_names[i]}")
-        if np.nanmax(np.abs(P)) > 50.0:
+        if np.isfinite(P).any() and np.nanmax(np.abs(P)) > 50.0:
             raise CalibError(f"marker coordinates up to {np.nanmax(np.abs(P)):.4g}: give metres (or set "
                              "scale.length in the map)", self.path)
         std = None
@@ -213,4 +227,4 @@ class CsvDriver(Driver):
         times = numbers(tcol, True, "give the time in seconds") if tcol in frame.columns else np.zeros(len(frame))
         for i in range(len(frame)):
             yield Reading(poses[i], Q[i], P[i], "ok", float(np.nan_to_num(times[i])),
-                          None if std is None else std[i])
+                          None if std is None else std[i], point=points[i])
