@@ -159,3 +159,5 @@ def test_identify_and_verify_on_real_sockets(run):
     assert doc["mean"]["calibrated"]["consistency"] < 0.5e-3
     r = cli("verify", run)
     assert r.exit_code == 0 and "back_left" in r.output
+    page = (run / "report" / "index.html").read_text()
+    assert 'src="fixed-points-back_left.png"' in page and "mean of the held-out positions" in page

@@ -57,6 +57,10 @@ def section_verification(p: Page) -> str:
         out.append(note(f"No verification.yaml: measure a verification set (`calib measure {p.run} --set verification`) "
                         f"and run `calib verify {p.run}`.", "warn"))
         return "".join(out) + "</section>"
+    if ver.fixed_points:
+        out.append(_fixed_points(p, ver.fixed_points))
+        if ver.nominal is None:  # tracker-free: no marker errors to show
+            return "".join(out) + "</section>"
     n, c = ver.nominal or {}, ver.calibrated or {}
     out.append(f"<p>{e(ver.poses)} poses not used for identification, {e(ver.readings)} marker readings; "
                f"model: {e(ver.model)}. The nominal model gets its base registered on these same "
@@ -123,3 +127,27 @@ def section_outliers(p: Page) -> str:
         out.append(table(["pose", "marker", "error [mm]"], rows, "num"))
     return "".join(out) + "</section>"
 
+
+
+def _fixed_points(p: Page, fp: dict) -> str:
+    """Fixed points: MUKCa's consistency / distortion per tool position, and each position's plot."""
+    from calibcli.fixed_point_check import plot_group
+    from calibcli.run import fixed_points_figure
+
+    rows = [[g["group"] + (" (fitted)" if g.get("fitted") else ""), g.get("postures"),
+             mm(g["nominal"]["consistency"]), mm(g["nominal"]["distortion"]),
+             mm(g["calibrated"]["consistency"]), mm(g["calibrated"]["distortion"])] for g in fp.get("groups", [])]
+    m = fp.get("mean") or {}
+    rows.append(["mean of the held-out positions", "", mm((m.get("nominal") or {}).get("consistency")),
+                 mm((m.get("nominal") or {}).get("distortion")), mm((m.get("calibrated") or {}).get("consistency")),
+                 mm((m.get("calibrated") or {}).get("distortion"))])
+    out = ["<h3>Fixed points</h3><p>Consistency: mean distance of each posture's tool point to the mean of its "
+           "point; distortion: |distance between the two means − the known length| (MUKCa's metric).</p>",
+           table(["tool position", "postures", "nominal consistency [mm]", "nominal distortion [mm]",
+                  "calibrated consistency [mm]", "calibrated distortion [mm]"], rows, "num")]
+    for g in fp.get("groups", []):
+        src = p.draw(fixed_points_figure(g["group"]), plot_group, g)
+        if src:
+            out.append(figure(src, f"{g['group']}: each posture's distance to its point's mean, nominal and "
+                                   "calibrated.", f"fixed points at {g['group']}"))
+    return "".join(out)
