@@ -27,6 +27,7 @@ class Verification(Artifact):
     per_pose: list[dict[str, Any]] | None = None  # pose, nominal [m per marker, None = not seen], calibrated
     plot: str | None = None  # the figure, relative to RUN
     fixed_points: dict[str, Any] | None = None  # consistency and distortion per tool position
+    plausibility: dict[str, Any] | None = None  # ok, problems (calibcli/plausibility.py)
     timing: dict[str, float]
 
     def summary_rows(self) -> list[tuple[str, str]]:

@@ -22,35 +22,10 @@ import numpy as np
 
 from ..errors import CalibError
 from ..measurements import Reading
+from ..reading_checks import check_joint_values, check_marker_values
 from .base import Driver, PlannedPose
 
-LIMIT_TOL_ABS = 1e-3  # [rad or m] values this far past a limit are accepted (real data sits on limits)
-LIMIT_TOL_REL = 0.005  # ... or this fraction of the joint range, whichever is larger
-
-
-def check_joint_values(Q: np.ndarray, ctx, path: Path, rows: list[str], columns: list[str]) -> None:
-    """Refuse values past the limits (beyond a small tolerance) or that look like degrees."""
-    m = ctx.model
-    for j in range(m.n_joints):
-        if not m.is_bounded(j):  # a continuous joint may read any angle
-            continue
-        lo, hi = m.lower[j], m.upper[j]
-        tol = max(LIMIT_TOL_ABS, LIMIT_TOL_REL * (hi - lo))
-        bad = np.flatnonzero((Q[:, j] < lo - tol) | (Q[:, j] > hi + tol))
-        if len(bad) == 0:
-            continue
-        i = bad[0]
-        v = Q[i, j]
-        units = 2 * len(bad) > len(Q)  # other units: most of the column is out of range, not a few values
-        if units and m.joint_types[j] == "revolute" and np.all(np.abs(Q[:, j]) <= 360.0) and \
-                np.all((np.radians(Q[:, j]) >= lo - tol) & (np.radians(Q[:, j]) <= hi + tol)):
-            hint = "it looks like degrees: give radians"
-        elif units and m.joint_types[j] == "prismatic" and np.all(Q[:, j] / 1000.0 <= hi + tol):
-            hint = "it looks like millimetres: give metres"
-        else:
-            hint = f"outside the joint range [{lo:.6g}, {hi:.6g}]; check the column or the cell's joint range"
-        raise CalibError(f"value {v:.6g}: {hint}", path, f"row {rows[i]}, column {columns[j]}")
-
+__all__ = ["CsvDriver", "check_joint_values", "check_map"]
 
 def _short_row(path: Path, width: int) -> tuple[int, int] | None:
     """(line number, field count) of the first non-blank row with fewer fields than the header."""
@@ -58,10 +33,14 @@ def _short_row(path: Path, width: int) -> tuple[int, int] | None:
 
     with open(path, newline="", encoding="utf-8") as f:
         reader = csv.reader(f)
-        next(reader, None)
-        for fields in reader:
-            if fields and len(fields) < width:
-                return reader.line_num, len(fields)
+        try:
+            next(reader, None)
+            for fields in reader:
+                if fields and len(fields) < width:
+                    return reader.line_num, len(fields)
+        except csv.Error as exc:  # e.g. a field over the csv module's size limit
+            raise CalibError(f"cannot be read as CSV ({exc}); a field this long is not a measurement",
+                             path, f"line {reader.line_num + 1}") from None
     return None
 
 
@@ -104,20 +83,20 @@ class CsvDriver(Driver):
         self.path = Path(options["file"])
         self.map: dict[str, Any] = {}
         if options.get("map"):
-            import yaml
+            from ..textfiles import load_yaml_file
 
             mp = Path(options["map"])
             if not mp.is_file():
                 raise CalibError("column map not found", mp)
-            try:
-                self.map = yaml.safe_load(mp.read_text(encoding="utf-8")) or {}
-            except yaml.YAMLError as exc:
-                raise CalibError(f"not valid YAML ({getattr(exc, 'problem', exc)})", mp) from None
+            self.map = load_yaml_file(mp, "column map", max_nodes=100_000) or {}
             check_map(self.map, mp)
             self.map_path = mp
 
     def meta(self) -> dict[str, Any]:
         return {"source": self.path.name, "map": self.map}
+
+    def source(self) -> str:
+        return str(self.path)
 
     def _column(self, frame, wanted: list[str], what: str) -> str:
         for c in wanted:
@@ -202,20 +181,14 @@ class CsvDriver(Driver):
         P = np.stack([np.full((len(frame), 3), np.nan) if cols is None else
                       np.stack([numbers(c, True, "give the coordinate in metres, or leave it blank when the marker "
                                         "was not seen") for c in cols], axis=1) for cols in mcols], axis=1) * length_scale
-        partial = np.isnan(P).any(axis=2) & ~np.isnan(P).all(axis=2)
-        if partial.any():
-            i, k = np.argwhere(partial)[0]
-            col = next(c for c, v in zip(mcols[k], P[i, k]) if np.isnan(v))
-            raise CalibError(f"marker {m.marker_names[k]} has some coordinates blank; leave all three blank "
-                             "when it was not seen", self.path, f"row {row_names[i]}, column {col}")
+        names = list(m.marker_names)
+        check_marker_values(P, names, self.path, row_names,
+                            [c if c is not None else [f"{n}_{a}" for a in "xyz"] for n, c in zip(names, mcols)])
         lost = np.isnan(P[..., 0]).all(axis=1) & ~np.array([bool(p) for p in points])
         if lost.any():
             i = int(np.argmax(lost))
             raise CalibError("no marker was seen in this row; remove the row or fill in the markers",
                              self.path, f"row {row_names[i]}")
-        if np.isfinite(P).any() and np.nanmax(np.abs(P)) > 50.0:
-            raise CalibError(f"marker coordinates up to {np.nanmax(np.abs(P)):.4g}: give metres (or set "
-                             "scale.length in the map)", self.path)
         std = None
         spec = self.map.get("std")
         if spec:
