@@ -220,8 +220,8 @@ def test_joint_limit_reflex_answers_unreachable(campaign):
 
 
 def test_bad_settings_name_the_field(tmp_path):
-    """A speed factor outside (0, 1], an unknown tracker: one line naming cell.yaml's field."""
-    text = CELL.read_text().replace("speed_factor: 0.2", "speed_factor: 2.0")
+    """A negative settling band, an unknown tracker: one line naming cell.yaml's field."""
+    text = CELL.read_text().replace("still_tolerance: 1.0e-4", "still_tolerance: -1.0e-4")
     cell = tmp_path / "cell.yaml"
     cell.write_text(text)
     (tmp_path / "fr3.urdf").write_text((CELL.parent / "fr3.urdf").read_text())
@@ -229,11 +229,11 @@ def test_bad_settings_name_the_field(tmp_path):
     from calibcli.cell import load_cell
     from calibcli.errors import CalibError
 
-    with pytest.raises(CalibError, match=r"cell\.yaml: field measure\.franky\.speed_factor: .*maximum of 1"):
+    with pytest.raises(CalibError, match=r"cell\.yaml: field measure\.franky\.still_tolerance: "):
         load_settings(load_cell(cell), {})
     with pytest.raises(CalibError, match=r"field measure\.franky\.tracker\.source: .*laser"):
         doc = yaml.safe_load(text)
-        doc["measure"]["franky"]["speed_factor"] = 0.5
+        doc["measure"]["franky"]["still_tolerance"] = 1.0e-4
         doc["measure"]["franky"]["tracker"]["source"] = "laser"
         cell.write_text(yaml.safe_dump(doc))
         load_settings(load_cell(cell), {})

@@ -2,9 +2,10 @@
 
     calib measure RUN --driver exec --command "{python} -m calibcli.bridges.franky_bridge {run}"
 
-Settings come from the run's cell.yaml (`measure.franky`) and the command line. move_to runs a franky
-JointMotion at the configured speed factor (straight in joint space, so the plan's moves must have
-been collision-checked: the bridge refuses a plan that was not, unless --allow-unchecked-moves);
+Settings come from the run's cell.yaml (`measure.franky`, and `measure.motion`: the speed factor and
+joint limits `calib select`'s duration model assumes, given to franky so both agree) and the command
+line. move_to runs a franky JointMotion (straight in joint space, so the plan's moves must have been
+collision-checked: the bridge refuses a plan that was not, unless --allow-unchecked-moves);
 wait_settled waits until every joint is still; read_joints averages the robot state, which is what
 the row records (the arm never stops exactly at the target); read_markers reads the configured
 tracker. franky's motion errors (reflexes, joint limits) answer `unreachable` with the robot's
@@ -18,7 +19,7 @@ import argparse
 import os
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +28,7 @@ import numpy as np
 from .protocol import PROTOCOL, fail, serve
 from .trackers import SOURCES, TrackerError, open_tracker
 
-DEFAULTS: dict[str, Any] = {"host": "172.16.0.2", "speed_factor": 0.2, "still_tolerance": 1.0e-4, "still_time": 0.3,
+DEFAULTS: dict[str, Any] = {"host": "172.16.0.2", "still_tolerance": 1.0e-4, "still_time": 0.3,
                             "joint_window": 0.1, "realtime": "ignore"}
 #: tracker settings per source (the first value: the default)
 TRACKER_DEFAULTS: dict[str, dict[str, Any]] = {
@@ -43,7 +44,6 @@ class FrankySettings:
     """measure.franky of cell.yaml with the command line's overrides."""
 
     host: str
-    speed_factor: float
     still_tolerance: float
     still_time: float
     joint_window: float
@@ -102,8 +102,7 @@ def load_settings(cell: Any, overrides: dict[str, Any], markers: tuple[str, ...]
             TrackerTopics(tr, list(markers), "measure.franky.tracker")
         except ConfigError as exc:
             raise CalibError(exc.message, cell.path, f"field {exc.field}") from None
-    return FrankySettings(v["host"], _positive(v["speed_factor"], "speed_factor", cell.path, 1.0),
-                          _positive(v["still_tolerance"], "still_tolerance", cell.path),
+    return FrankySettings(v["host"], _positive(v["still_tolerance"], "still_tolerance", cell.path),
                           _positive(v["still_time"], "still_time", cell.path),
                           _positive(v["joint_window"], "joint_window", cell.path), v["realtime"], tr)
 
@@ -134,7 +133,7 @@ class Failed(Exception):
 class FrankyArm:
     """The arm through franky: straight joint motions, stillness, averaged joint readings."""
 
-    def __init__(self, s: FrankySettings):
+    def __init__(self, s: FrankySettings, limits: Any, arm_joints: list[str]):
         import franky
 
         self.franky = franky
@@ -145,10 +144,25 @@ class FrankyArm:
         except franky.NetworkException as exc:
             raise SystemExit(f"franky_bridge: cannot reach the arm at {s.host}: {exc} (check measure.franky.host "
                              "or --host, and that FCI is enabled)") from None
-        self.robot.relative_dynamics_factor = s.speed_factor
+        self.robot.relative_dynamics_factor = limits.speed_factor
+        self._limit(self.robot.joint_velocity_limit, limits, limits.velocity, arm_joints)
+        self._limit(self.robot.joint_acceleration_limit, limits, limits.acceleration, arm_joints)
         if self.robot.has_errors:
             self.robot.recover_from_errors()
         self.last_reached: np.ndarray | None = None
+
+    @staticmethod
+    def _limit(limit: Any, limits: Any, values: np.ndarray, arm_joints: list[str]) -> None:
+        """Give franky the duration model's full-speed limits (measure.motion or the URDF), at most Franka's."""
+        want = dict(zip(limits.joints, values))
+        current = np.asarray(limit.get(), float)
+        top = np.asarray(limit.max, float)
+        new = np.array([want.get(j, c) if np.isfinite(want.get(j, np.nan)) else c for j, c in zip(arm_joints, current)])
+        over = [f"{j} {w:g} > {m:g}" for j, w, m in zip(arm_joints, new, top) if w > m + 1e-9]
+        if over:
+            sys.stderr.write(f"franky_bridge: {limit.desc} limits above Franka's, franky uses its maximum (the "
+                             f"expected duration is too short; set measure.motion): {', '.join(over)}\n")
+        limit.set(np.minimum(new, top))
 
     def q(self) -> np.ndarray:
         return np.asarray(self.robot.state.q, float)  # measured, not franky's filtered estimate
@@ -226,8 +240,16 @@ class FrankyBridge:
 
         self.args = args
         self.ctx = load_context(Path(args.run))
-        self.s = load_settings(self.ctx.cell, {"host": args.host, "speed_factor": args.speed_factor,
-                                               "tracker_port": args.tracker_port}, self.ctx.model.marker_names)
+        from ..duration import motion_limits
+        from ..errors import CalibError
+
+        self.s = load_settings(self.ctx.cell, {"host": args.host, "tracker_port": args.tracker_port},
+                               self.ctx.model.marker_names)
+        self.limits = motion_limits(self.ctx.cell, self.ctx.urdf, self.ctx.model)
+        if args.speed_factor is not None:
+            if not 0 < args.speed_factor <= 1:
+                raise CalibError(f"--speed-factor must be in (0, 1], got {args.speed_factor:g}")
+            self.limits = replace(self.limits, speed_factor=args.speed_factor)
         chain = self.ctx.urdf.chain(self.ctx.cell.base_link, self.ctx.cell.tool_link)
         self.arm_joints = [j.name for j in chain if j.movable]
         self.joints = list(self.ctx.model.joint_names)
@@ -245,12 +267,12 @@ class FrankyBridge:
                                            "`calib select` with collision-checked moves, or pass "
                                            "--allow-unchecked-moves to the bridge once you checked the plan's "
                                            "moves yourself")
-        self.arm = FrankyArm(self.s)
+        self.arm = FrankyArm(self.s, self.limits, self.arm_joints)
         self.tracker = open_tracker(self.s.tracker, self.s.host, self.markers)
         if hasattr(self.tracker, "start"):
             self.tracker.start()  # topics checked now: a missing one ends the campaign before any move
         return {"ok": True, "protocol": PROTOCOL, "name": f"calib franky bridge ({self.s.host})",
-                "speed_factor": self.s.speed_factor}
+                "speed_factor": self.limits.speed_factor}
 
     def target(self, q: Any) -> np.ndarray:
         """The 7 joint targets: the calibrated joints from the request, the others held at zero."""
@@ -303,7 +325,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("run", help="run folder (made by `calib model`)")
     ap.add_argument("--set", default=os.environ.get("CALIB_SET", "calibration"))
     ap.add_argument("--host", default=None, help="the arm's FCI address (default: measure.franky.host)")
-    ap.add_argument("--speed-factor", type=float, default=None, help="franky's relative dynamics factor, (0, 1]")
+    ap.add_argument("--speed-factor", type=float, default=None,
+                    help="franky's relative dynamics factor, (0, 1] (default: measure.motion.speed_factor)")
     ap.add_argument("--tracker-port", type=int, default=None, help="port of the franky-sim mocap")
     ap.add_argument("--allow-unchecked-moves", action="store_true",
                     help="run a plan whose straight joint moves were not collision-checked")

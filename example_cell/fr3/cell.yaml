@@ -49,9 +49,16 @@ measure:
     command: "{python} -m calibcli.bridges.franky_bridge {run}"
     timeout: 60           # [s] per motion and read
     settle_timeout: 10    # [s]
+  motion:                 # what `calib select`'s expected duration assumes; the franky bridge gives it to franky
+    speed_factor: 0.2     # franky's relative dynamics factor: velocity, acceleration and jerk limits x 0.2
+    settle_time: 1.0      # [s] per pose, from arrival until the bridge finds the arm still
+    average_time: 0.3     # [s] per pose: joint_window + the tracker's window
+    velocity: {fr3_joint1: 2.175, fr3_joint2: 2.175, fr3_joint3: 2.175, fr3_joint4: 2.175, fr3_joint5: 2.61,
+               fr3_joint6: 2.61, fr3_joint7: 2.61}       # [rad/s] franky's joint velocity maxima
+    acceleration: {fr3_joint1: 15, fr3_joint2: 7.5, fr3_joint3: 10, fr3_joint4: 12.5, fr3_joint5: 15,
+                   fr3_joint6: 20, fr3_joint7: 20}       # [rad/s^2] franky's joint acceleration maxima
   franky:                 # the bridge's settings (docs/measure.md, "Franka arms through franky")
     host: 172.16.0.2      # the arm's FCI address (franky-sim: the address it prints; or --host)
-    speed_factor: 0.2     # franky's relative dynamics factor: velocity, acceleration and jerk limits x 0.2
     still_tolerance: 1.0e-4 # [rad] settled when every joint stays within this band (peak to peak) ...
     still_time: 0.3       # [s] ... for this long
     joint_window: 0.1     # [s] read_joints averages the robot state over this
