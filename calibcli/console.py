@@ -24,6 +24,7 @@ def stage_command(fn: Callable[..., Any]) -> Callable[..., Any]:
 
         progress.enable(sys.stderr.isatty() or os.environ.get("CALIB_PROGRESS") == "1")
         logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
+        _terminate_like_ctrl_c()
         try:
             return fn(*args, **kwargs)
         except CalibError as exc:
@@ -47,6 +48,20 @@ def stage_command(fn: Callable[..., Any]) -> Callable[..., Any]:
             raise _internal(exc) from None
 
     return wrapper
+
+
+def _terminate_like_ctrl_c() -> None:
+    """SIGTERM (kill, systemd, CI time-outs) unwinds like Ctrl-C: every `finally` runs, so a bridge's
+    process group is ended and a restart's temp file removed instead of being left behind."""
+    import signal
+    import threading
+
+    def handler(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt()
+
+    if threading.current_thread() is threading.main_thread() and hasattr(signal, "SIGTERM"):
+        if signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None):
+            signal.signal(signal.SIGTERM, handler)
 
 
 def _internal(exc: BaseException) -> BaseException:

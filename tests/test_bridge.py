@@ -268,3 +268,29 @@ def test_a_second_writer_is_refused_naming_the_first(run: Path) -> None:
     finally:
         holder.communicate("\n", timeout=10)
     assert measure(run, BRIDGE, poses=2).counts == {"ok": 2}  # released with its process
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="signals and process groups")
+def test_sigterm_to_calib_ends_the_bridge_group_too(run: Path) -> None:
+    """Every exit path: a `kill` of calib mid-campaign leaves no bridge child running."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    calib = os.path.join(os.path.dirname(sys.executable), "calib")
+    cmd = "sh -c 'sleep 309 & exec {python} -m calibcli.bridges.sim_bridge {run} --faults c002=hang:60'"
+    proc = subprocess.Popen([calib, "measure", str(run), "--driver", "exec", "--poses", "4", "--command", cmd],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not _alive("sleep 309") and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _alive("sleep 309"), "the bridge never started"
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and "interrupted" in err, err
+    deadline = time.monotonic() + 5
+    while _alive("sleep 309") and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _alive("sleep 309") == []

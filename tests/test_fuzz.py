@@ -98,7 +98,8 @@ def mutate_frame(frame: pd.DataFrame, rng: random.Random) -> pd.DataFrame:
     elif action == 1:
         frame = frame.rename(columns={col: rng.choice(["q_j9", "pose", "m1_x", "m,3_x", ""])})
     elif action == 2 and col != "pose":
-        frame[col] = pd.to_numeric(frame[col]) * rng.choice([57.29578, 1000.0, -1.0, 1e12])
+        k = list(frame.columns).index(col)  # by position: a rename may have doubled a column name
+        frame.iloc[:, k] = pd.to_numeric(frame.iloc[:, k], errors="coerce") * rng.choice([57.29578, 1000.0, -1.0, 1e12])
     elif action == 3:
         for _ in range(rng.randrange(1, 4)):
             frame.iat[rng.randrange(len(frame)), rng.randrange(frame.shape[1])] = rng.choice(CSV_CELLS)
