@@ -31,6 +31,9 @@ class Selection(Artifact):
     iterations: dict[str, int] | None
     travel: dict[str, Any]
     approach: dict[str, Any]
+    moves: dict[str, Any] | None = None  # the move check (calibcli/plan.py); absent in files before it
+    duration: dict[str, Any] | None = None  # the expected campaign time (calibcli/duration.py)
+    budget: dict[str, Any] | None = None  # select --budget
     candidates: dict[str, int] | None = None
     evaluations: int | None = None
     timing: dict[str, float] | None = None
@@ -66,6 +69,34 @@ class Selection(Artifact):
         before, after = float(t["unordered"]), float(t["ordered"])
         saved = 100 * (1 - after / before) if before > 0 else 0.0
         rows += [("travel unordered", f"{before:.2f}"), ("travel ordered", f"{after:.2f}"),
-                 ("travel saved", f"{saved:.0f} %"), ("approach poses", str(self.approach_rows)),
-                 ("seconds", f"{(self.timing or {}).get('total_s', float('nan')):.2f}")]
+                 ("travel saved", f"{saved:.0f} %"), ("approach poses", str(self.approach_rows))]
+        rows += self.motion_rows()
+        rows.append(("seconds", f"{(self.timing or {}).get('total_s', float('nan')):.2f}"))
+        return rows
+
+    def motion_rows(self) -> list[tuple[str, str]]:
+        """The move check, the expected duration and the budget, as `calib select` prints them."""
+        from ..duration import format_duration
+
+        rows: list[tuple[str, str]] = []
+        mv = self.moves
+        if mv is not None and mv.get("checked"):
+            rows += [("moves checked", f"{mv['moves']} (every {1e3 * mv['resolution']:.3g} mm of motion, "
+                                       f"clearance >= {1e3 * mv['clearance']:.3g} mm)"),
+                     ("straight moves that collided", f"{mv['colliding_straight']} -> {mv['via_poses']} via poses")]
+            if mv.get("dropped_samples"):
+                rows.append(("poses left out (unreachable)", ", ".join(mv["dropped_samples"])))
+        elif mv is not None:
+            rows.append(("moves checked", f"no: {mv.get('reason', '')}"))
+        if self.duration is not None:
+            total = self.duration.get("total_s")
+            rows.append(("expected campaign time", format_duration(float("nan") if total is None else total)
+                         + f" (speed factor {self.duration.get('speed_factor')})"))
+        b = self.budget
+        if b:
+            rows.append(("budget", f"{format_duration(b['budget_s'])}: {b['poses']} of {b['unbudgeted_poses']} poses"))
+            inc = b.get("error_increase")
+            rows.append(("expected error (first order)",
+                         f"{1e3 * b['expected_error_m']:.3g} mm vs {1e3 * b['unbudgeted_expected_error_m']:.3g} mm "
+                         f"with {b['unbudgeted_poses']} poses" + (f" (+{100 * inc:.0f} %)" if inc is not None else "")))
         return rows

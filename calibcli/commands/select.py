@@ -30,6 +30,12 @@ def command(
     approach_step: float = typer.Option(0.05, help="Approach distance per joint [rad or m]."),
     approach_direction: str = typer.Option("+", help="Side every joint arrives from: + or -."),
     travel_metric: str = typer.Option("l1", "--travel-metric", help="l1 (total joint motion) or max (largest joint move)."),
+    budget: Optional[str] = typer.Option(None, "--budget", help="Time the calibration campaign may take (20min, "
+                                         "1.5h, 900s): as many poses as fit, with the accuracy that costs."),
+    check_moves: bool = typer.Option(True, "--check-moves/--no-check-moves", help="Collision-check every straight "
+                                     "joint move between consecutive poses, with via poses where one collides."),
+    move_resolution: Optional[float] = typer.Option(None, "--move-resolution", help="Most any robot point moves "
+                                                    "between two checks of a move [m] (default: half the margin)."),
     add: Optional[int] = typer.Option(None, "--add", help="After identify: the N next poses that most shrink the "
                                       "predicted uncertainty over --region, into selection-add.csv."),
     region: Optional[str] = typer.Option(None, "--region", help="With --add: the box xmin,xmax,ymin,ymax,zmin,zmax "
@@ -54,7 +60,8 @@ def command(
 
     res = run_select(run, count=count, method_name=method, criterion_name=criterion, iterations=iterations,
                      seed=seed, set_name=set_name, poses_file=poses, candidates=candidates, approach=approach,
-                     approach_step=approach_step, approach_direction=approach_direction, metric=travel_metric)
+                     approach_step=approach_step, approach_direction=approach_direction, metric=travel_metric,
+                     budget=budget, check_moves=check_moves, move_resolution=move_resolution)
     from ..artifacts.selection import Selection
 
     rows = Selection.read(res.path, check_inputs=False).summary_rows()
