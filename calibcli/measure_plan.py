@@ -10,6 +10,7 @@ import numpy as np
 from .artifacts import sha256_file
 from .artifacts.selection import Selection
 from .errors import CalibError
+from .plan import path_sha256
 from .run import RunContext, selection_path
 
 
@@ -22,12 +23,14 @@ class PlannedPose:
     kind: str = "measure"
 
 
-def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> tuple[list[PlannedPose], dict[str, Any]]:
+def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> tuple[list[PlannedPose], dict]:
     """The poses to visit: the run's selection for this set, else a seeded random draw of `poses`."""
     sel = selection_path(ctx.run, set_name)
     joints = list(ctx.model.joint_names)
     if sel.exists() and poses is None:
-        frame = Selection.read(sel, rerun=Selection.remake(ctx.run, set_name)).table
+        rerun = Selection.remake(ctx.run, set_name)
+        selection = Selection.read(sel, rerun=rerun)
+        frame = selection.table
         cols = [f"q_{j}" for j in joints]
         missing = [c for c in cols if c not in frame.columns]
         if missing:
@@ -35,7 +38,16 @@ def load_plan(ctx: RunContext, set_name: str, poses: int | None, seed: int) -> t
         kinds = frame["kind"] if "kind" in frame.columns else ["measure"] * len(frame)
         plan = [PlannedPose(str(p), row.astype(float), str(k))
                 for p, row, k in zip(frame["pose"], frame[cols].to_numpy(float), kinds)]
-        return plan, {"source": sel.name, "sha256": sha256_file(sel)}
+        moves = selection.moves or {"checked": False}
+        if moves.get("path_sha256") and path_sha256([p.pose for p in plan], frame[cols].to_numpy(float)) \
+                != moves["path_sha256"]:
+            raise CalibError(f"its rows were edited after `calib select` checked the moves between them; rerun "
+                             f"`{rerun}`", sel)
+        info = {"source": sel.name, "sha256": sha256_file(sel),
+                "moves": {k: moves.get(k) for k in ("checked", "resolution", "clearance", "path_sha256")}}
+        if (selection.duration or {}).get("total_s") is not None:
+            info["expected_s"] = selection.duration["total_s"]
+        return plan, info
     if poses is None:
         raise CalibError(f"no {sel.name} in the run: run `calib select {ctx.run}` first, or give --poses N "
                          "for a random draw inside the joint ranges", ctx.run)

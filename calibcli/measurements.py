@@ -1,6 +1,6 @@
 """Measurement files: one row per visited pose, appended and flushed as it is measured.
 
-Columns: pose, kind (measure|approach), status, time, q_<joint>..., <marker>_x/_y/_z...
+Columns: pose, kind (measure|approach|via), status, time, q_<joint>..., <marker>_x/_y/_z...
 (tracker frame, blank when not seen), <marker>_std (spread [m], optional), dir_<joint>
 (sign of the joint's last motion: -1, 0 = unknown or no motion, +1); in a cell with fixed points
 also `point`: the fixed point the tool point sat in (blank on a tracker row).

@@ -10,9 +10,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from calibcli.artifacts import temp_beside
 from calibcli.driver_options import DriverOptions, driver_options
 from calibcli.drivers import PlannedPose, load_driver
+from calibcli.drivers.path import MoveGuard, remaining, with_lead_in
+from calibcli.duration import Duration, format_duration, motion_limits, plan_duration
 from calibcli.errors import CalibError
 from calibcli.measure_plan import load_plan, selection_plan
 from calibcli.measurements import MeasurementLog, measurement_header
@@ -34,19 +38,25 @@ class MeasureResult:
     skipped: int
     seconds: float
     driver: str
+    expected: Duration | None = None  # the duration model's time for the rows this run visited
 
 
-def _remaining(plan: list[PlannedPose], done: dict[str, str]) -> list[PlannedPose]:
-    """Poses still to visit; an approach pose right before a pending pose is revisited."""
-    finished = {p for p, s in done.items() if s in ("ok", "unreachable", "approach")}
-    out: list[PlannedPose] = []
-    for i, p in enumerate(plan):
-        if p.pose in finished:
-            if p.kind == "approach" and i + 1 < len(plan) and plan[i + 1].pose not in finished:
-                out.append(p)
-            continue
-        out.append(p)
-    return out
+def _visits(drv, guard: MoveGuard, todo: list[PlannedPose]):
+    """(reading, rows still to visit after it) along `todo`; after a lead-in (approach or via) row
+    fails, the rest is re-routed from where the robot stopped rather than moved to straight."""
+    queue = list(todo)
+    while queue:
+        for k, reading in enumerate(drv.readings(queue)):
+            rest = queue[k + 1:]
+            yield reading, rest
+            if reading.kind != "measure" and reading.status != "approach" and rest:
+                if not np.isfinite(reading.q).all():
+                    raise CalibError(f"the robot's joints are unknown after {reading.pose} failed "
+                                     f"({reading.status}); jog it to a planned pose and rerun `calib measure`")
+                queue = guard.route(rest, reading.q)
+                break
+        else:
+            queue = []
 
 
 @writes_run("measure")
@@ -82,33 +92,43 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
     except BaseException:
         drv.close()
         raise
-    todo = _remaining(plan, mlog.done)
+    guard = MoveGuard(ctx, plan, {"moves": plan_info.get("moves")})
+    limits = motion_limits(ctx.cell, ctx.urdf, ctx.model)
+    try:
+        todo = guard.route(remaining(plan, mlog.done), mlog.last_q)
+    except BaseException:
+        drv.close()
+        raise
     drv.resume_from(mlog.last_q, mlog.last_dir)
     skipped = len(plan) - len(todo)
     measured = 0
+    expected = plan_duration(np.array([p.q for p in todo]), [p.kind for p in todo], limits, mlog.last_q)
+    label = f"measure {set_name} ({driver})"
     source = drv.source()
     try:
-        with task(f"measure {set_name} ({driver})", len(plan)) as advance:
+        with task(f"{label}, {format_duration(expected.total)} left (model)", len(plan)) as advance:
             advance(skipped)
             for attempt in range(1 + max(0, retries)):
-                failed: list[PlannedPose] = []
-                for reading in drv.readings(todo):
+                failed: set[str] = set()
+                for reading, rest in _visits(drv, guard, todo):
                     check_reading(ctx, reading, source)
                     mlog.append(reading)
                     if reading.kind == "measure":
                         measured += 1
-                    if reading.status in RETRY_STATUSES:
-                        failed.append(next(p for p in todo if p.pose == reading.pose))
+                    if reading.status in RETRY_STATUSES and reading.kind == "measure":
+                        failed.add(reading.pose)
                     elif attempt == 0 or reading.status == "ok":
-                        advance(1)
+                        left = plan_duration(np.array([p.q for p in rest]), [p.kind for p in rest], limits,
+                                             reading.q if np.isfinite(reading.q).all() else None)
+                        advance(1, f"{label}, {format_duration(left.total)} left (model)")
                 if not failed:
                     break
-                todo = failed
+                todo = guard.route(with_lead_in(plan, failed), mlog.last_q)
     finally:
         mlog.close()
         drv.close()
     counts = Counter(s for p, s in mlog.done.items() if s != "approach")
-    return MeasureResult(out, dict(counts), measured, skipped, time.time() - t0, driver)
+    return MeasureResult(out, dict(counts), measured, skipped, time.time() - t0, driver, expected)
 
 
 def _import(ctx: RunContext, cls, set_name: str, options: DriverOptions, out: Path, t0: float) -> MeasureResult:

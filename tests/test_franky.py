@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import queue
+import shutil
 import signal
 import subprocess
 import sys
@@ -109,10 +110,18 @@ def campaign(tmp_path_factory):
         cells[-1].stop()
 
 
-def test_unchecked_plan_is_refused(campaign):
+def test_unchecked_plan_is_refused(campaign, tmp_path):
+    """A plan whose selection.csv does not say its moves were collision-checked: refused at hello, one line."""
+    from calibcli.artifacts import csv_header_text, split_csv_header
+
     run, cells = campaign
     cell = cells[-1]
-    p = calib("measure", str(run), "--driver", "exec", "--command", cell.bridge(), check=False)
+    copy = tmp_path / "run"
+    shutil.copytree(run, copy, ignore=shutil.ignore_patterns("measurements", "sim_truth.yaml"))
+    header, body = split_csv_header((copy / "selection.csv").read_text())
+    header.pop("moves", None)  # a selection made without the move check (or before calib had one)
+    (copy / "selection.csv").write_text(csv_header_text(header) + body)
+    p = calib("measure", str(copy), "--driver", "exec", "--command", cell.bridge(), check=False)
     assert p.returncode == 1
     lines = [x for x in p.stderr.strip().splitlines() if x.strip()]
     assert len(lines) == 1 and "collision-checked" in lines[0] and "--allow-unchecked-moves" in lines[0], p.stderr
@@ -211,8 +220,8 @@ def test_joint_limit_reflex_answers_unreachable(campaign):
 
 
 def test_bad_settings_name_the_field(tmp_path):
-    """A speed factor outside (0, 1], an unknown tracker: one line naming cell.yaml's field."""
-    text = CELL.read_text().replace("speed_factor: 0.2", "speed_factor: 2.0")
+    """A negative settling band, an unknown tracker: one line naming cell.yaml's field."""
+    text = CELL.read_text().replace("still_tolerance: 1.0e-4", "still_tolerance: -1.0e-4")
     cell = tmp_path / "cell.yaml"
     cell.write_text(text)
     (tmp_path / "fr3.urdf").write_text((CELL.parent / "fr3.urdf").read_text())
@@ -220,11 +229,11 @@ def test_bad_settings_name_the_field(tmp_path):
     from calibcli.cell import load_cell
     from calibcli.errors import CalibError
 
-    with pytest.raises(CalibError, match=r"cell\.yaml: field measure\.franky\.speed_factor: .*maximum of 1"):
+    with pytest.raises(CalibError, match=r"cell\.yaml: field measure\.franky\.still_tolerance: "):
         load_settings(load_cell(cell), {})
     with pytest.raises(CalibError, match=r"field measure\.franky\.tracker\.source: .*laser"):
         doc = yaml.safe_load(text)
-        doc["measure"]["franky"]["speed_factor"] = 0.5
+        doc["measure"]["franky"]["still_tolerance"] = 1.0e-4
         doc["measure"]["franky"]["tracker"]["source"] = "laser"
         cell.write_text(yaml.safe_dump(doc))
         load_settings(load_cell(cell), {})

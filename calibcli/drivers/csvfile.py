@@ -8,6 +8,8 @@ the tracker frame (blank = not seen). A map YAML names other columns:
     markers: {p1: [x1, y1, z1]}       # model marker -> its three columns
     std: {column: marker_std_mm, scale: 0.001}   # marker spread, one column for all markers
     scale: {length: 0.001}            # multiply marker coordinates (e.g. mm -> m)
+In a cell with fixed points a `point` column names the fixed point a row's tool point sat in (its
+marker columns blank or absent); tracker rows leave it blank.
 """
 
 from __future__ import annotations
@@ -20,13 +22,27 @@ import numpy as np
 
 from ..driver_options import CsvOptions
 from ..errors import CalibError
-from ..joint_csv import joint_columns, read_table, row_names
-from ..joint_csv import numbers as column_numbers
 from ..measurements import Reading
 from ..reading_checks import check_joint_values, check_marker_values
 from .base import Driver, PlannedPose
 
 __all__ = ["CsvDriver", "check_joint_values", "check_map"]
+
+def _short_row(path: Path, width: int) -> tuple[int, int] | None:
+    """(line number, field count) of the first non-blank row with fewer fields than the header."""
+    import csv
+
+    with open(path, newline="", encoding="utf-8") as f:
+        reader = csv.reader(f)
+        try:
+            next(reader, None)
+            for fields in reader:
+                if fields and len(fields) < width:
+                    return reader.line_num, len(fields)
+        except csv.Error as exc:  # e.g. a field over the csv module's size limit
+            raise CalibError(f"cannot be read as CSV ({exc}); a field this long is not a measurement",
+                             path, f"line {reader.line_num + 1}") from None
+    return None
 
 
 MAP_FIELDS = {"pose": str, "time": str, "joints": dict, "markers": dict, "std": dict, "scale": dict}
@@ -86,8 +102,29 @@ class CsvDriver(Driver):
     def source(self) -> str:
         return str(self.path)
 
+    def _column(self, frame, wanted: list[str], what: str) -> str:
+        for c in wanted:
+            if c in frame.columns:
+                return c
+        raise CalibError(f"no column for {what} (looked for {', '.join(wanted)}); add it or map it with --map",
+                         self.path)
+
     def readings(self, plan: list[PlannedPose]) -> Iterator[Reading]:
-        frame = read_table(self.path, "measurement", comment=None)
+        import pandas as pd
+
+        if not self.path.is_file():
+            raise CalibError("measurement file not found", self.path)
+        try:
+            frame = pd.read_csv(self.path, comment=None, skip_blank_lines=True)
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+            raise CalibError(f"cannot be read as CSV ({str(exc).strip().splitlines()[-1]})", self.path) from None
+        if len(frame) == 0:
+            raise CalibError("holds no measurement rows (only the column names)", self.path)
+        short = _short_row(self.path, len(frame.columns))
+        if short is not None:
+            line, n = short
+            raise CalibError(f"this row ends after {n} of the {len(frame.columns)} columns (is the file cut off?)",
+                             self.path, f"row {line}, column {frame.columns[n]}")
         m = self.ctx.model
         jmap = self.map.get("joints", {})
         mmap = self.map.get("markers", {})
@@ -99,37 +136,63 @@ class CsvDriver(Driver):
             if key not in m.marker_names:
                 raise CalibError(f"maps marker '{key}', which the cell does not define; markers are: "
                                  + ", ".join(m.marker_names), getattr(self, "map_path", self.path), "field markers")
-        jcols = joint_columns(frame, list(m.joint_names), self.path, jmap)
+        jcols = [self._column(frame, [jmap[j]] if j in jmap else [f"q_{j}", j], f"joint {j}") for j in m.joint_names]
+        # a `point` column (cells with fixed points): its non-blank rows put the tool point into that
+        # fixed point and need no marker columns
+        points = [("" if pd.isna(v) else str(v).strip()) for v in frame["point"]] if "point" in frame.columns \
+            else [""] * len(frame)
+        if any(points) and self.ctx.cell.fixed_points.empty:
+            i = next(i for i, p in enumerate(points) if p)
+            raise CalibError(f"names fixed point '{points[i]}', but the cell has no fixed points (docs/cell.md)",
+                             self.path, f"row {i + 2}, column point")
         mcols = []
         for name in m.marker_names:
             cols = mmap.get(name, [f"{name}_{c}" for c in "xyz"])
+            if all(points) and not any(c in frame.columns for c in cols):
+                mcols.append(None)  # fixed-point rows only: no tracker columns at all
+                continue
             for c in cols:
                 if c not in frame.columns:
                     raise CalibError(f"no column '{c}' for marker {name}; add it or map it with --map", self.path)
             mcols.append(cols)
         pose_col = self.map.get("pose", "pose")
         poses = [str(v) for v in frame[pose_col]] if pose_col in frame.columns else [f"r{i + 1:04d}" for i in range(len(frame))]
-        rows = row_names(frame)
+        row_names = [str(i + 2) for i in range(len(frame))]  # file line numbers (line 1 = column names)
         seen_ids: set[str] = set()
         for i, p in enumerate(poses):
             if p in seen_ids:
-                raise CalibError(f"pose id '{p}' appears twice", self.path, f"row {rows[i]}, column {pose_col}")
+                raise CalibError(f"pose id '{p}' appears twice", self.path, f"row {row_names[i]}, column {pose_col}")
             seen_ids.add(p)
 
         def numbers(col: str, allow_blank: bool, need: str) -> np.ndarray:
-            return column_numbers(frame, col, self.path, allow_blank, need)
+            values = pd.to_numeric(frame[col], errors="coerce").to_numpy(float)
+            raw = frame[col]
+            text = np.isnan(values) & raw.notna().to_numpy()
+            blank = raw.isna().to_numpy()
+            bad = text | (~np.isfinite(values) & ~np.isnan(values))
+            if not allow_blank:
+                bad |= blank
+            if bad.any():
+                i = int(np.argmax(bad))
+                what = "is empty" if blank[i] else f"'{raw.iloc[i]}' is not a number"
+                raise CalibError(f"{what}; {need}", self.path,
+                                 f"row {row_names[i]}, column {col}")
+            return values
 
         Q = np.stack([numbers(c, False, "every pose needs finite joint values") for c in jcols], axis=1)
-        check_joint_values(Q, self.ctx, self.path, rows, jcols)
+        check_joint_values(Q, self.ctx, self.path, row_names, jcols)
         length_scale = float((self.map.get("scale") or {}).get("length", 1.0))
-        P = np.stack([np.stack([numbers(c, True, "give the coordinate in metres, or leave it blank when the marker "
+        P = np.stack([np.full((len(frame), 3), np.nan) if cols is None else
+                      np.stack([numbers(c, True, "give the coordinate in metres, or leave it blank when the marker "
                                         "was not seen") for c in cols], axis=1) for cols in mcols], axis=1) * length_scale
-        check_marker_values(P, list(m.marker_names), self.path, rows, mcols)
-        lost = np.isnan(P[..., 0]).all(axis=1)
+        names = list(m.marker_names)
+        check_marker_values(P, names, self.path, row_names,
+                            [c if c is not None else [f"{n}_{a}" for a in "xyz"] for n, c in zip(names, mcols)])
+        lost = np.isnan(P[..., 0]).all(axis=1) & ~np.array([bool(p) for p in points])
         if lost.any():
             i = int(np.argmax(lost))
             raise CalibError("no marker was seen in this row; remove the row or fill in the markers",
-                             self.path, f"row {rows[i]}")
+                             self.path, f"row {row_names[i]}")
         std = None
         spec = self.map.get("std")
         if spec:
@@ -141,4 +204,4 @@ class CsvDriver(Driver):
         times = numbers(tcol, True, "give the time in seconds") if tcol in frame.columns else np.zeros(len(frame))
         for i in range(len(frame)):
             yield Reading(poses[i], Q[i], P[i], "ok", float(np.nan_to_num(times[i])),
-                          None if std is None else std[i])
+                          None if std is None else std[i], point=points[i])
