@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from calibcli.duration import format_duration
 from calibcli.run import (
     IDENTIFIED,
     MODEL,
@@ -57,6 +58,11 @@ def section_timing(p: Page, report_seconds: float) -> str:
             per = m["per_pose"]
             per_s = f"{per:.3g} s" if per >= 1 else f"{1e3 * per:.3g} ms"
             detail = f"{m['rows']} rows, {per_s} per pose (from the rows' times)"
+        sel = d.doc(SELECTIONS[s])
+        expected = (getattr(sel, "duration", None) or {}).get("total_s") if sel is not None else None
+        if finite(expected):
+            detail = "; ".join(x for x in (detail, f"expected on the robot {format_duration(float(expected))} "
+                                           "(calib select's duration model)") if x)
         add(f"measure ({s})", name, m.get("span") if m else None, detail)
     ident = d.doc(IDENTIFIED)
     add("identify", IDENTIFIED, (ident.timing if ident else {}).get("seconds"),
