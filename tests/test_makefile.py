@@ -56,7 +56,8 @@ def test_a_simulated_run_builds_then_redoes_only_what_changed(tmp_path):
         assert (run / artifact).is_file(), artifact
     assert stages(make(tmp_path, target, f"CELL={cell}", dry=True)) == []  # everything up to date
     ver = run / "measurements" / "verification.csv"
-    os.utime(ver, (ver.stat().st_atime, ver.stat().st_mtime + 10))
+    newest = max(f.stat().st_mtime for f in run.rglob("*") if f.is_file())  # later than every artifact,
+    os.utime(ver, (ver.stat().st_atime, newest + 10))  # however long the pipeline took to write them
     assert stages(make(tmp_path, target, f"CELL={cell}", dry=True)) == ["verify", "export-urdf"]
 
 
