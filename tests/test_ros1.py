@@ -312,3 +312,14 @@ def test_follow_joint_trajectory_action(tmp_path: Path, graph: RosGraph) -> None
     assert len(r) == 4  # unreachable is final: not retried
     assert r["status"].to_dict() == {p.pose: "ok" for p in plan} | {plan[stuck].pose: "unreachable"}
     assert "the controller aborted the trajectory (error_code -5) joint j3 stopped" in r.loc[plan[stuck].pose, "message"]
+
+
+def test_a_cell_never_names_the_bridge_interpreter(tmp_path: Path) -> None:
+    """measure.ros.python naming a program is refused before anything runs, with the command to type."""
+    marker = tmp_path / "ran"
+    run = make_run(tmp_path / "cell", ros_section(python=f"/bin/touch {marker}"), poses=8)
+    res = subprocess.run([CALIB, "measure", str(run), "--driver", "ros"], capture_output=True, text=True, timeout=120)
+    msg = one_line(res)
+    assert "field measure.ros.python" in msg and "--command" in msg, msg
+    assert not marker.exists()
+    assert not (run / "measurements" / "calibration.csv").exists()

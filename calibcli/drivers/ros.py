@@ -25,11 +25,9 @@ BRIDGES = {"ros1": ("ros1_bridge.py", "rospy"), "ros2": ("ros2_moveit_bridge.py"
 SYSTEM_PYTHON = "/usr/bin/python3"
 
 
-def bridge_python(setting: str, module: str) -> str:
-    """The interpreter for the bridge: `python` from the cell, else calib's own when it can import
+def bridge_python(module: str) -> str:
+    """The interpreter for the bridge (`python: auto`): calib's own when it can import
     rospy / rclpy (ROS sourced into calib's environment), else the system's Python (Debian's ROS)."""
-    if setting and setting != "auto":
-        return setting
     if importlib.util.find_spec(module) is not None:
         return sys.executable
     if os.path.exists(SYSTEM_PYTHON):
@@ -58,7 +56,15 @@ class RosDriver(ExecDriver):
         path = Path(__file__).resolve().parent.parent / "bridges" / script
         if not isinstance(options, RosOptions):
             options = driver_options(RosOptions, self.name, dict(options), ctx.cell)
-        command = options.command or [bridge_python(self.ros.text["python"], module), str(path)]
+        chosen = self.ros.text["python"]
+        if not options.command and chosen and chosen != "auto":
+            # a cell never picks the program calib runs (a cell received from someone else could run
+            # anything): the user names it on the command line, as for the exec driver's command
+            raise CalibError(f"measure.ros.python names the interpreter '{chosen}': calib does not run a "
+                             "program a cell names; pass it on the command line instead: "
+                             f"--command \"{chosen} {path}\" (or set python: auto)", ctx.cell.path,
+                             "field measure.ros.python")
+        command = options.command or [bridge_python(module), str(path)]
         super().__init__(ctx, set_name, dataclasses.replace(options, command=command))
 
     def hello_fields(self) -> dict[str, Any]:
