@@ -29,7 +29,7 @@ def read_table(path: Path, what: str, comment: str | None = "#"):
         raise CalibError(f"cannot be read as CSV ({str(exc).strip().splitlines()[-1]})", path) from None
     if len(frame) == 0:
         raise CalibError(f"holds no {what} rows (only the column names)", path)
-    short = _short_row(path, len(frame.columns), comment)
+    short = short_row(path, len(frame.columns), comment)
     if short is not None:
         line, n = short
         raise CalibError(f"this row ends after {n} of the {len(frame.columns)} columns (is the file cut off?)",
@@ -37,7 +37,7 @@ def read_table(path: Path, what: str, comment: str | None = "#"):
     return frame
 
 
-def _short_row(path: Path, width: int, comment: str | None) -> tuple[int, int] | None:
+def short_row(path: Path, width: int, comment: str | None) -> tuple[int, int] | None:
     """(line number, field count) of the first non-blank row with fewer fields than the header."""
     import csv
 

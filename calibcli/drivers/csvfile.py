@@ -22,28 +22,14 @@ import numpy as np
 
 from ..driver_options import CsvOptions
 from ..errors import CalibError
+from ..joint_csv import numbers as column_numbers
+from ..joint_csv import row_names as line_numbers
+from ..joint_csv import short_row
 from ..measurements import Reading
 from ..reading_checks import check_joint_values, check_marker_values
 from .base import Driver, PlannedPose
 
 __all__ = ["CsvDriver", "check_joint_values", "check_map"]
-
-def _short_row(path: Path, width: int) -> tuple[int, int] | None:
-    """(line number, field count) of the first non-blank row with fewer fields than the header."""
-    import csv
-
-    with open(path, newline="", encoding="utf-8") as f:
-        reader = csv.reader(f)
-        try:
-            next(reader, None)
-            for fields in reader:
-                if fields and len(fields) < width:
-                    return reader.line_num, len(fields)
-        except csv.Error as exc:  # e.g. a field over the csv module's size limit
-            raise CalibError(f"cannot be read as CSV ({exc}); a field this long is not a measurement",
-                             path, f"line {reader.line_num + 1}") from None
-    return None
-
 
 MAP_FIELDS = {"pose": str, "time": str, "joints": dict, "markers": dict, "std": dict, "scale": dict}
 
@@ -120,7 +106,7 @@ class CsvDriver(Driver):
             raise CalibError(f"cannot be read as CSV ({str(exc).strip().splitlines()[-1]})", self.path) from None
         if len(frame) == 0:
             raise CalibError("holds no measurement rows (only the column names)", self.path)
-        short = _short_row(self.path, len(frame.columns))
+        short = short_row(self.path, len(frame.columns), None)
         if short is not None:
             line, n = short
             raise CalibError(f"this row ends after {n} of the {len(frame.columns)} columns (is the file cut off?)",
@@ -157,7 +143,7 @@ class CsvDriver(Driver):
             mcols.append(cols)
         pose_col = self.map.get("pose", "pose")
         poses = [str(v) for v in frame[pose_col]] if pose_col in frame.columns else [f"r{i + 1:04d}" for i in range(len(frame))]
-        row_names = [str(i + 2) for i in range(len(frame))]  # file line numbers (line 1 = column names)
+        row_names = line_numbers(frame)
         seen_ids: set[str] = set()
         for i, p in enumerate(poses):
             if p in seen_ids:
@@ -165,19 +151,7 @@ class CsvDriver(Driver):
             seen_ids.add(p)
 
         def numbers(col: str, allow_blank: bool, need: str) -> np.ndarray:
-            values = pd.to_numeric(frame[col], errors="coerce").to_numpy(float)
-            raw = frame[col]
-            text = np.isnan(values) & raw.notna().to_numpy()
-            blank = raw.isna().to_numpy()
-            bad = text | (~np.isfinite(values) & ~np.isnan(values))
-            if not allow_blank:
-                bad |= blank
-            if bad.any():
-                i = int(np.argmax(bad))
-                what = "is empty" if blank[i] else f"'{raw.iloc[i]}' is not a number"
-                raise CalibError(f"{what}; {need}", self.path,
-                                 f"row {row_names[i]}, column {col}")
-            return values
+            return column_numbers(frame, col, self.path, allow_blank, need)
 
         Q = np.stack([numbers(c, False, "every pose needs finite joint values") for c in jcols], axis=1)
         check_joint_values(Q, self.ctx, self.path, row_names, jcols)
