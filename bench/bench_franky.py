@@ -3,12 +3,16 @@
 A small plan of the FR3 example cell (12 calibration poses) measured through the franky bridge on the
 simulated cell (franky-sim's physics), at the cell's speed factor, the one the duration model uses
 (measure.motion). The expected time adds the move from franky-sim's start pose to the first pose.
+The measured time is `calib measure`'s wall time; the simulated robot's own clock over the same
+span (franky_sim_cell's robot_time) says how far franky-sim kept real time (1.00: as a real arm).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -39,6 +43,14 @@ def _expected(run: Path) -> float:
     return plan_duration(Q, list(plan["kind"]), limits, start=np.array(DEFAULT_INITIAL_JOINT_POS)).total
 
 
+def _robot_clock(host: str, port: str) -> float:
+    """The simulated robot's clock [s], asked of the cell's mocap (franky_sim_cell)."""
+    with socket.create_connection((host, int(port)), timeout=10) as sock, sock.makefile("rw") as f:
+        f.write(json.dumps({"window": 0.01, "rate": 100}) + "\n")
+        f.flush()
+        return float(json.loads(f.readline())["robot_time"])
+
+
 def rows() -> list[Row]:
     try:
         import franky  # noqa: F401
@@ -56,10 +68,11 @@ def rows() -> list[Row]:
         try:
             _, host, port = cell.stdout.readline().split()
             command = f"{{python}} -m calibcli.bridges.franky_bridge {{run}} --host {host} --tracker-port {port}"
-            t0 = time.monotonic()
+            r0, t0 = _robot_clock(host, port), time.monotonic()
             res = subprocess.run([CALIB, "measure", str(run), "--driver", "exec", "--command", command],
                                  capture_output=True, text=True, timeout=1800)
             measured = time.monotonic() - t0
+            realtime = (_robot_clock(host, port) - r0) / measured
         finally:
             os.killpg(cell.pid, signal.SIGTERM)
             try:
@@ -71,8 +84,10 @@ def rows() -> list[Row]:
             raise RuntimeError(f"calib measure on franky-sim failed: {res.stderr.strip()}")
         expected = _expected(run)
     ratio = expected / measured - 1.0
-    return [Row("measure (franky-sim)", "expected vs measured campaign time, 12 poses",
-                f"{expected:.0f} s vs {measured:.0f} s ({ratio:+.0%})", f"within {TARGET:.0%}", abs(ratio) <= TARGET)]
+    return [Row("measure (franky-sim)", "expected vs measured campaign time, 12 poses (wall clock)",
+                f"{expected:.0f} s vs {measured:.0f} s ({ratio:+.0%})", f"within {TARGET:.0%}", abs(ratio) <= TARGET),
+            Row("measure (franky-sim)", "franky-sim's clock / wall clock during the campaign", f"{realtime:.2f}",
+                "1.00 (a real arm)", None)]
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ the obstacles all along the move (two bodies each within resolution / 2 of a che
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -176,15 +177,18 @@ class MoveChecker:
         Q = Q[np.abs(Q - qa).sum(1) > 0]
         return Q[~self.hits(Q)] if len(Q) else Q
 
-    def vias(self, qa: np.ndarray, qb: np.ndarray, candidates: np.ndarray) -> list[np.ndarray] | None:
+    def vias(self, qa: np.ndarray, qb: np.ndarray, candidates: np.ndarray,
+             cost: Callable[[np.ndarray], np.ndarray] | None = None) -> list[np.ndarray] | None:
         """Collision-free poses that make qa -> via(s) -> qb free: one of `candidates` (collision-free
-        samples), nearest first (joint L1 detour), else a path over a roadmap of the samples and the
-        box corners between qa and qb. None when neither finds one.
+        samples) or of the box corners between qa and qb, cheapest detour first (`cost` of joint
+        steps, default total joint motion), else a path over a roadmap of the samples and the
+        corners. None when neither finds one.
         """
         qa, qb = np.asarray(qa, float), np.asarray(qb, float)
-        C = np.asarray(candidates, float).reshape(-1, len(qa))
-        da, db = np.abs(C - qa).sum(1), np.abs(C - qb).sum(1)
-        order = np.argsort(da + db, kind="stable")[:VIA_CANDIDATES]
+        cost = cost or (lambda dq: np.abs(dq).sum(-1))
+        K = self.corners(qa, qb) if len(qa) <= MAX_CORNER_JOINTS else np.zeros((0, len(qa)))
+        C = np.vstack([K, np.asarray(candidates, float).reshape(-1, len(qa))])
+        order = np.argsort(cost(C - qa) + cost(qb - C), kind="stable")[:VIA_CANDIDATES]
         for s in range(0, len(order), BATCH):
             idx = order[s:s + BATCH]
             k = len(idx)
@@ -194,8 +198,7 @@ class MoveChecker:
             both = idx[ok[:k] & ok[k:]]
             if len(both):
                 return [C[both[0]]]
-        K = self.corners(qa, qb) if len(qa) <= MAX_CORNER_JOINTS else np.zeros((0, len(qa)))
-        return self.roadmap(qa, qb, np.vstack([K, C]), len(K)) if len(K) + len(C) else None
+        return self.roadmap(qa, qb, C, len(K)) if len(C) else None
 
     def roadmap(self, qa: np.ndarray, qb: np.ndarray, C: np.ndarray, lead: int = 0) -> list[np.ndarray] | None:
         """Several vias: shortest path over a roadmap of the samples nearest the move, its edges
@@ -270,25 +273,40 @@ class PlanRow:
     q: np.ndarray
     index: int = -1  # the pose's row in the set's (unordered) poses; -1 for via rows
 
+    @property
+    def key(self) -> tuple:
+        """What makes the row's configuration: its pose and kind (via rows: their joint values)."""
+        return (self.index, self.kind) if self.index >= 0 else ("via", *np.round(self.q, 12).tolist())
 
-def insert_vias(checker: MoveChecker, rows: list[PlanRow],
-                candidates: np.ndarray) -> tuple[list[PlanRow], int, list[tuple[PlanRow, PlanRow]]]:
+
+def insert_vias(checker: MoveChecker, rows: list[PlanRow], candidates: np.ndarray,
+                known: dict[tuple, list[np.ndarray] | None] | None = None,
+                cost: Callable[[np.ndarray], np.ndarray] | None = None,
+                ) -> tuple[list[PlanRow], int, list[tuple[PlanRow, PlanRow]]]:
     """The plan with via poses before every row whose straight move from the previous row collides.
 
     Returns (rows, number of colliding moves, the moves (from, to) no via was found for: left
     straight, for the caller to reorder or refuse). A move onto a measure pose from its approach
     pose is never changed (it sets the joints' arrival side); the caller checks those beforehand.
+    `known` caches each move's outcome by its rows' keys ([] free, vias, None no way) across
+    orders of the same poses; `cost` ranks via detours (MoveChecker.vias).
     """
     if len(rows) < 2:
         return rows, 0, []
-    free = checker.free_path(np.array([r.q for r in rows]))
+    known = {} if known is None else known
+    keys = [r.key for r in rows]
+    todo = [i for i in range(len(rows) - 1) if (keys[i], keys[i + 1]) not in known]
+    if todo:
+        free = checker.free_moves(np.array([rows[i].q for i in todo]), np.array([rows[i + 1].q for i in todo]))
+        for i, ok in zip(todo, free):
+            known[(keys[i], keys[i + 1])] = [] if ok else checker.vias(rows[i].q, rows[i + 1].q, candidates, cost)
     out = [rows[0]]
     bad, failed = 0, []
-    for i, ok in enumerate(free):
+    for i in range(len(rows) - 1):
         nxt = rows[i + 1]
-        if not ok:
+        found = known[(keys[i], keys[i + 1])]
+        if found is None or found:
             bad += 1
-            found = checker.vias(rows[i].q, nxt.q, candidates)
             if found is None:
                 failed.append((rows[i], nxt))
             for k, q in enumerate(found or []):

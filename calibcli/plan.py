@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,9 +20,9 @@ import numpy as np
 from .duration import Duration, MotionLimits, plan_duration
 from .errors import CalibError
 from .motion import MoveChecker, PlanRow, insert_vias
-from .travel import approach_poses, order_poses, travel
+from .travel import approach_poses, order_poses, step_cost, travel
 
-REORDER_ROUNDS = 5  # plans tried when a move finds no via: drop that approach pose, or reorder
+REORDER_ROUNDS = 8  # plans tried when a move finds no via: drop that approach pose, or reorder
 
 @dataclass
 class Plan:
@@ -80,6 +81,26 @@ def _approaches(checker: MoveChecker | None, Q: np.ndarray, lower: np.ndarray, u
     return out, clamped_all
 
 
+def _avoid(failed: list[tuple[PlanRow, PlanRow]], A: list[np.ndarray | None], avoid: set[tuple[int, int]],
+           blamed: dict[int, int], keep: np.ndarray, dropped: list[int], probe: Callable[[int], None]) -> None:
+    """After moves found no way: arrive without the approach pose, or avoid the pair in the next
+    order. A pose's first failure probes all its straight moves (the next order shuns those that
+    collide); a pose failing in a second round is left out (no order reaches it)."""
+    for a, b in failed:
+        if b.kind == "approach" and A[b.index] is not None:
+            A[b.index] = None
+            continue
+        avoid.add((a.index, b.index))
+        for k in (a.index, b.index):
+            if k not in blamed:
+                probe(k)
+            blamed[k] = blamed.get(k, 0) + 1
+        worst = max((a.index, b.index), key=lambda k: blamed[k])
+        if blamed[worst] >= 2 and keep[worst] and keep.sum() > 2:
+            keep[worst] = False
+            dropped.append(worst)
+
+
 def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, lower: np.ndarray,
                upper: np.ndarray, limits: MotionLimits, checker: MoveChecker | None, candidates: np.ndarray,
                where: str, approach_step: float | None = None,
@@ -87,7 +108,8 @@ def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, l
     """Order the poses Q (N, n), add approach and via poses, check every move, time the plan."""
     t0 = time.perf_counter()
     checks0 = checker.checks if checker is not None else 0
-    before = travel(Q, metric)
+    cost = step_cost(metric, limits)
+    before = travel(Q, cost)
     width = max(3, len(str(len(Q))))
     approach: dict[str, Any] = {"enabled": approach_step is not None}
     A: list[np.ndarray | None] = [None] * len(Q)
@@ -100,14 +122,24 @@ def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, l
                     "clamped there and do not arrive from the chosen side"})
     checked = checker is not None and checker.scene.has_robot_geometry
     avoid: set[tuple[int, int]] = set()
+    known: dict = {}  # checked moves across the orders tried (motion.insert_vias)
     colliding, reordered = 0, 0
     blamed: dict[int, int] = {}  # pose -> rounds in which a move to or from it found no way
     dropped: list[int] = []
     keep = np.ones(len(Q), dtype=bool)
-    for _ in range(REORDER_ROUNDS):
+    failed: list[tuple[PlanRow, PlanRow]] = []
+
+    def probe(k: int) -> None:
+        """Shun every straight move between pose k and the other poses that collides."""
+        others = np.flatnonzero(keep & (np.arange(len(Q)) != k))
+        if len(others) and checker is not None:
+            ok = checker.free_moves(np.repeat(Q[k][None], len(others), 0), Q[others])
+            avoid.update((k, int(o)) for o in others[~ok])
+
+    while True:
         kept = np.flatnonzero(keep)
-        order = kept[order_poses(Q[kept], metric, avoid={(int(np.searchsorted(kept, a)), int(np.searchsorted(kept, b)))
-                                                         for a, b in avoid if keep[a] and keep[b]})]
+        pos = {int(k): i for i, k in enumerate(kept)}
+        order = kept[order_poses(Q[kept], cost, avoid={(pos[a], pos[b]) for a, b in avoid if keep[a] and keep[b]})]
         rows: list[PlanRow] = []
         for i, k in enumerate(order):
             if A[k] is not None:
@@ -115,27 +147,17 @@ def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, l
             rows.append(PlanRow(f"{prefix}{i + 1:0{width}d}", "measure", sample_ids[k], Q[k], int(k)))
         if not checked:
             break
-        rows, colliding, failed = insert_vias(checker, rows, candidates)
-        if not failed:
+        rows, colliding, failed = insert_vias(checker, rows, candidates, known, cost)
+        if not failed or reordered == REORDER_ROUNDS:
             break
-        for a, b in failed:  # no way found: arrive without the approach pose, or reorder
-            if b.kind == "approach" and A[b.index] is not None:
-                A[b.index] = None
-                continue
-            avoid.add((a.index, b.index))
-            for k in (a.index, b.index):
-                blamed[k] = blamed.get(k, 0) + 1
-            worst = max((a.index, b.index), key=lambda k: blamed[k])
-            if blamed[worst] >= 2 and keep[worst] and keep.sum() > 2:  # a pose no order reaches: leave it out
-                keep[worst] = False
-                dropped.append(worst)
+        _avoid(failed, A, avoid, blamed, keep, dropped, probe)
         reordered += 1
-    else:
+    if failed:
         a, b = failed[0]
         raise CalibError(f"no collision-free way found from pose {a.pose} to {b.pose}: their straight joint move "
                          "collides, no via pose among the samples clears it and no other order avoids it; sample "
                          "more poses (sampling.per_joint or --random), or lower sampling.margin", where)
-    after = travel(Q[order], metric)
+    after = travel(Q[order], cost)
     approach["poses_without_approach"] = sum(a is None for a in A) if approach["enabled"] else 0
     warnings: list[str] = []
     if dropped:
@@ -164,6 +186,6 @@ def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, l
     Qp = np.array([r.q for r in rows])
     moves["path_sha256"] = path_sha256([r.pose for r in rows], Qp)
     trav = {"metric": metric, "unordered": before, "ordered": after,
-            "saved": (1 - after / before) if before > 0 else 0.0, "with_approach": travel(Qp, metric)}
+            "saved": (1 - after / before) if before > 0 else 0.0, "with_approach": travel(Qp, cost)}
     duration = plan_duration(Qp, [r.kind for r in rows], limits)
     return Plan(rows, trav, approach, moves, duration, warnings, round(time.perf_counter() - t0, 3))

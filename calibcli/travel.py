@@ -1,26 +1,49 @@
 """Measuring order: a short open path through the chosen poses, and approach poses against backlash.
 
-Travel is the sum over consecutive poses of the joint distance: L1 (total joint motion, rad or m)
-by default, or the largest single joint move ("max", proportional to the time of a synchronised
-move at equal joint speeds). The path is the best nearest-neighbour tour over every start pose,
-improved by 2-opt segment reversals and Or-opt moves of one pose until neither finds a gain.
+Travel is the sum over consecutive poses of a move's cost: its expected time ("time", the duration
+model's synchronised trapezoidal move under the cell's joint limits, the default of `calib
+select`), its total joint motion ("l1", rad or m) or its largest single joint move ("max"). The
+path is the best nearest-neighbour tour over every start pose, improved by 2-opt segment reversals
+and Or-opt moves of one pose until neither finds a gain.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
 from .errors import CalibError
 
-METRICS = ("l1", "max")
+METRICS = ("time", "l1", "max")
+StepCost = Callable[[np.ndarray], np.ndarray]  # joint steps (M, n) -> (M,) move costs
 
 
-def distances(Q: np.ndarray, metric: str = "l1") -> np.ndarray:
-    """(N, N) joint distances between configurations."""
+def step_cost(metric: str = "l1", limits=None) -> StepCost:
+    """The cost of joint steps under `metric`; "time" needs the duration model's MotionLimits."""
     if metric not in METRICS:
-        raise CalibError(f"unknown travel metric '{metric}'; use l1 or max", None, "--travel-metric")
-    diff = np.abs(Q[:, None, :] - Q[None, :, :])
-    return diff.sum(-1) if metric == "l1" else diff.max(-1)
+        raise CalibError(f"unknown travel metric '{metric}'; use {', '.join(METRICS)}", None, "--travel-metric")
+    if metric == "time":
+        if limits is None or limits.missing:
+            raise CalibError("the time metric needs every joint's velocity limit"
+                             + (f": {limits.missing}" if limits is not None else ""), None, "--travel-metric")
+        from .duration import move_times
+
+        return lambda dq: move_times(dq, limits)
+    if metric == "l1":
+        return lambda dq: np.abs(np.atleast_2d(dq)).sum(-1)
+    return lambda dq: np.abs(np.atleast_2d(dq)).max(-1)
+
+
+def _cost(metric: str | StepCost) -> StepCost:
+    return step_cost(metric) if isinstance(metric, str) else metric
+
+
+def distances(Q: np.ndarray, metric: str | StepCost = "l1") -> np.ndarray:
+    """(N, N) move costs between configurations."""
+    cost = _cost(metric)
+    n = len(Q)
+    return cost((Q[None, :, :] - Q[:, None, :]).reshape(n * n, -1)).reshape(n, n)
 
 
 def path_length(order: np.ndarray, D: np.ndarray) -> float:
@@ -102,18 +125,23 @@ def or_opt(order: np.ndarray, D: np.ndarray, free_start: bool = True) -> np.ndar
     return np.array(order)
 
 
-def order_poses(Q: np.ndarray, metric: str = "l1", start: np.ndarray | None = None,
-                avoid: set[tuple[int, int]] | None = None) -> np.ndarray:
+def order_poses(Q: np.ndarray, metric: str | StepCost = "l1", start: np.ndarray | None = None,
+                avoid: set[tuple[int, int]] | None = None,
+                detours: dict[tuple[int, int], float] | None = None) -> np.ndarray:
     """A short open path through the configurations Q (N, n): indices in measuring order.
 
     With `start` (a configuration, e.g. the robot's current one) the path begins at the pose
     closest to it; otherwise at whichever pose gives the shortest path. Moves between the pairs
-    in `avoid` (indices into Q) are made so long that the path takes them only if it must.
+    in `avoid` (indices into Q) are made so long that the path takes them only if it must;
+    `detours` gives the real cost of moves that go around an obstacle (over via poses).
     """
     n = len(Q)
     if n <= 2:
         return np.arange(n)
-    D = distances(Q, metric)
+    cost = _cost(metric)
+    D = distances(Q, cost)
+    for (a, b), c in (detours or {}).items():
+        D[a, b] = D[b, a] = max(D[a, b], c)
     if avoid:
         big = 1e3 * (float(D.max()) + 1.0)
         for a, b in avoid:
@@ -123,7 +151,7 @@ def order_poses(Q: np.ndarray, metric: str = "l1", start: np.ndarray | None = No
     if free:
         starts = range(n)
     else:
-        starts = [int(np.argmin(distances(np.vstack([start, Q]), metric)[0, 1:]))]
+        starts = [int(np.argmin(cost(Q - np.asarray(start, float)[None, :])))]
     best = min((nearest_neighbour(D, s) for s in starts), key=lambda o: path_length(o, D))
     best_len = path_length(best, D)
     for _ in range(50):
@@ -135,12 +163,11 @@ def order_poses(Q: np.ndarray, metric: str = "l1", start: np.ndarray | None = No
     return best
 
 
-def travel(Q: np.ndarray, metric: str = "l1") -> float:
-    """Joint travel of visiting Q's rows in order."""
+def travel(Q: np.ndarray, metric: str | StepCost = "l1") -> float:
+    """Cost of visiting Q's rows in order (the metric's unit: s, rad or m)."""
     if len(Q) < 2:
         return 0.0
-    diff = np.abs(np.diff(Q, axis=0))
-    return float((diff.sum(-1) if metric == "l1" else diff.max(-1)).sum())
+    return float(_cost(metric)(np.diff(np.asarray(Q, float), axis=0)).sum())
 
 
 def approach_poses(Q: np.ndarray, lower: np.ndarray, upper: np.ndarray, step: float,

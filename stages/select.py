@@ -80,7 +80,7 @@ def read_poses_file(path: Path, ctx: RunContext) -> np.ndarray:
 def run_select(run: Path, count: int | None = None, method_name: str = "greedy", criterion_name: str = "O1",
                iterations: int = DEFAULT_ITERATIONS, seed: int = 0, set_name: str = "calibration",
                poses_file: Path | None = None, candidates: int = DEFAULT_CANDIDATES, approach: bool = False,
-               approach_step: float = 0.05, approach_direction: str = "+", metric: str = "l1",
+               approach_step: float = 0.05, approach_direction: str = "+", metric: str = "time",
                budget: str | float | None = None, check_moves: bool = True,
                move_resolution: float | None = None, method_settings: dict[str, str] | None = None) -> SelectResult:
     """Choose, order and write the calibration (or verification) poses of RUN, every move checked."""
@@ -98,7 +98,7 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
     if iterations < 1:
         raise CalibError(f"--iterations must be at least 1, got {iterations}", None, "--iterations")
     if metric not in METRICS:
-        raise CalibError(f"unknown travel metric '{metric}'; use {' or '.join(METRICS)}", None, "--travel-metric")
+        raise CalibError(f"unknown travel metric '{metric}'; use {', '.join(METRICS)}", None, "--travel-metric")
     if approach_direction not in ("+", "-"):
         raise CalibError(f"--approach-direction is + or -, got '{approach_direction}'", None,
                          "--approach-direction")
@@ -116,6 +116,9 @@ def run_select(run: Path, count: int | None = None, method_name: str = "greedy",
         raise CalibError(f"--budget needs the campaign's duration, but {limits.missing}", ctx.cell.path)
     if limits.missing:
         log.warning("expected duration unknown: %s", limits.missing)
+        if metric == "time":
+            log.warning("poses ordered for the least joint motion (l1) instead of time")
+            metric = "l1"
     n_ident = len(ctx.identifiable)
     crit = criterion(criterion_name)
     meth = method(method_name, method_settings) if set_name == "calibration" else None

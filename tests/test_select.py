@@ -22,12 +22,14 @@ from calibcli.search import (
     method,
     random_baseline,
 )
+from calibcli.duration import motion_limits
 from calibcli.travel import (
     approach_poses,
     distances,
     nearest_neighbour,
     order_poses,
     path_length,
+    step_cost,
     travel,
 )
 from stages.sample import run_sample
@@ -212,23 +214,43 @@ def test_select_writes_ordered_selection(sampled):
     res = run_select(run, iterations=150, seed=1)
     header, frame = read_csv(run / "selection.csv", "calib/selection", "calib select")
     _, samples = read_csv(run / "samples.csv", "calib/samples", "calib sample")
-    assert list(frame.columns) == ["pose", "kind", "sample", "q_j1", "q_j2", "q_j3"]
-    assert res.count == 2 * res.n_identifiable == len(frame) == header["count"]
-    assert frame["pose"].tolist() == [f"c{i:03d}" for i in range(1, len(frame) + 1)]
-    assert (frame["kind"] == "measure").all() and frame["sample"].is_unique
+    cols = ["q_j1", "q_j2", "q_j3"]
+    assert list(frame.columns) == ["pose", "kind", "sample", *cols]
+    measure = frame[frame["kind"] == "measure"]
+    assert set(frame["kind"]) <= {"measure", "via"} and (frame["kind"] == "via").sum() == header["moves"]["via_poses"]
+    assert res.count == 2 * res.n_identifiable == len(measure) == header["count"]
+    assert measure["pose"].tolist() == [f"c{i:03d}" for i in range(1, len(measure) + 1)]
+    assert measure["sample"].is_unique and frame.loc[frame["kind"] == "via", "sample"].isna().all()
     by_id = samples.set_index("sample")
-    assert np.allclose(by_id.loc[frame["sample"], ["q_j1", "q_j2", "q_j3"]].to_numpy(),
-                       frame[["q_j1", "q_j2", "q_j3"]].to_numpy())
+    assert np.allclose(by_id.loc[measure["sample"], cols].to_numpy(), measure[cols].to_numpy())
     assert header["method"] == "greedy" and header["criterion"] == "O1"
     assert header["index"]["value"] > header["index"]["random"]["value"]
     assert header["identifiable_parameters"] == res.n_identifiable
+    # ordered for time by default: the travel is the duration model's seconds of the measure poses' moves,
+    # and of every row's (vias included) the plan's expected move time
+    ctx = load_context(run)
+    cost = step_cost("time", motion_limits(ctx.cell, ctx.urdf, ctx.model))
+    assert header["travel"]["metric"] == "time"
     assert header["travel"]["ordered"] < header["travel"]["unordered"]
-    assert header["travel"]["ordered"] == pytest.approx(travel(frame[["q_j1", "q_j2", "q_j3"]].to_numpy()))
+    assert header["travel"]["ordered"] == pytest.approx(travel(measure[cols].to_numpy(), cost))
+    assert header["travel"]["with_approach"] == pytest.approx(travel(frame[cols].to_numpy(), cost))
+    assert header["duration"]["moves_s"] == pytest.approx(header["travel"]["with_approach"], abs=0.06)
     assert header["iterations"]["cap"] == 150 and header["seed"] == 1
     validate(header, "selection", run / "selection.csv")
     first = frame.copy()
     run_select(run, iterations=150, seed=1)
     assert read_csv(run / "selection.csv", "calib/selection", "x")[1].equals(first)
+
+
+def test_ordering_for_time_beats_ordering_for_joint_motion(sampled):
+    """The same poses ordered for time (the default) take less expected time than ordered for L1."""
+    def plan(metric):
+        res = run_select(sampled, iterations=150, seed=1, metric=metric)
+        frame = read_csv(sampled / "selection.csv", "calib/selection", "calib select")[1]
+        return res, set(frame.loc[frame["kind"] == "measure", "sample"])
+
+    (fast, poses), (short, same) = plan("time"), plan("l1")
+    assert poses == same and fast.expected_s < short.expected_s
 
 
 def test_select_with_approach_and_verification(sampled, tmp_path):

@@ -8,7 +8,10 @@ real arm), with every joint placement moved to the true robot calib's simulator 
 the cell's markers as sites on the flange. The mocap serves those sites' positions in the tracker
 frame plus noise over TCP (JSON lines, port --mocap-port on the robot's address):
 
-    {"window": 0.2, "rate": 100}  ->  {"markers": {"m1": [[x, y, z], ...], ...}, "time": t}
+    {"window": 0.2, "rate": 100}  ->  {"markers": {"m1": [[x, y, z], ...], ...}, "time": t, "robot_time": s}
+
+(t the wall clock, s the simulated robot's clock: its physics steps times 1 ms; the two agree while
+the machine keeps franky-sim in real time.)
 
 franky-sim enforces no safety limit; like a real FR3 this cell aborts a motion by a reflex when the
 commanded joints leave the joint limits (joint_position_limits_violation), and --reflex "JOINT>VALUE"
@@ -37,6 +40,9 @@ from typing import Any
 import numpy as np
 
 from ..sim_settings import TruthSettings
+
+TICK = 0.001  # [s] franky-sim's control period: one physics step per robot state sent
+LAG_RESET = 0.02  # [s] behind the wall clock by more than this, the pacing restarts from now
 
 TRUTH = TruthSettings()  # the simulated robot's error defaults (those of --driver sim)
 #: indices in libfranka's error array (franka::Errors)
@@ -114,6 +120,7 @@ class SimCell:
         self.robot: Any = None
         self.site_ids: list[int] = []
         self.motion = 0  # id of the motion the safety checks last saw
+        self.ticks = 0  # physics steps so far: the robot's clock is ticks * TICK
         self.inside: list[bool] = []  # per reflex rule: did it hold when that motion started
 
     def build(self, hostname: str | None) -> str:
@@ -200,21 +207,30 @@ class SimCell:
         return {m: (None if hidden else [float(c) for c in p]) for m, p in zip(self.ctx.model.marker_names, pts)}
 
     def run(self, stop: threading.Event) -> None:
-        """franky-sim's 1 kHz loop (its SimulationServer.run_once, the mocap kept out during a step)."""
+        """franky-sim's 1 kHz loop (its SimulationServer.run_once, the mocap kept out during a step), paced
+        by deadlines so the simulated clock keeps up with the wall clock: a late tick is followed by
+        shorter sleeps, and one more than LAG_RESET behind restarts the pacing (a stall is not replayed
+        as a burst)."""
         servers = self.server.robot_servers
         parent, ticks = os.getppid(), 0
+        due = time.monotonic()
         while not stop.is_set():
             ticks += 1
             if ticks % 1000 == 0 and os.getppid() != parent:  # orphaned (its parent was killed): end too
                 break
-            start = time.monotonic()
             with self.lock:
                 for rs in servers:
                     rs.process_commands()
                 self.sim.step()
+                self.ticks = ticks
                 for rs in servers:
                     rs.send_state()
-            time.sleep(max(0.0, 0.001 - (time.monotonic() - start)))
+            due += TICK
+            late = time.monotonic() - due
+            if late < 0:
+                time.sleep(-late)
+            elif late > LAG_RESET:
+                due = time.monotonic()
 
     def close(self) -> None:
         if self.server is not None:
@@ -249,7 +265,7 @@ def serve_mocap(cell: SimCell, sock: socket.socket, stop: threading.Event) -> No
                         if p is not None:
                             frames[m].append(p)
                     time.sleep(1.0 / rate)
-                f.write(json.dumps({"markers": frames, "time": time.time()}) + "\n")
+                f.write(json.dumps({"markers": frames, "time": time.time(), "robot_time": cell.ticks * TICK}) + "\n")
                 f.flush()
 
 

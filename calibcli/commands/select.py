@@ -32,7 +32,7 @@ def command(
                                   "pose so every joint arrives from the same side (backlash)."),
     approach_step: float = typer.Option(0.05, help="Approach distance per joint [rad or m]."),
     approach_direction: str = typer.Option("+", help="Side every joint arrives from: + or -."),
-    travel_metric: str = typer.Option("l1", "--travel-metric", help="l1 (total joint motion) or max (largest joint move)."),
+    travel_metric: str = typer.Option("time", "--travel-metric", help="time (expected seconds of the moves, measure.motion's limits), l1 (total joint motion) or max (largest joint move)."),
     budget: Optional[str] = typer.Option(None, "--budget", help="Time the calibration campaign may take (20min, "
                                          "1.5h, 900s): as many poses as fit, with the accuracy that costs."),
     check_moves: bool = typer.Option(True, "--check-moves/--no-check-moves", help="Collision-check every straight "

@@ -35,3 +35,11 @@ tracker:
   # on top of the camera pole, 1.6 m from the base origin, its z axis aimed at (0.35, 0.0, 0.35)
   pose: {xyz: [0.55, -0.5, 1.45], rpy: [2.6863, 0.0, -2.7611]}   # in base_link frame (simulator only)
 gravity: [0.0, 0.0, -9.81] # m/s^2 in base_link frame
+measure:
+  motion:                 # what `calib select`'s expected duration assumes (calibcli/duration.py)
+    # the Panda is driven through franky (calibcli/bridges/franky_bridge.py), as the fr3 cell is
+    speed_factor: 0.25    # franky's relative dynamics factor: a quarter of every joint limit
+    settle_time: 1.0      # [s] per pose, until the bridge finds the arm still (~1 s measured on franky-sim)
+    average_time: 0.3     # [s] per pose: the bridge's joint_window 0.1 s + the tracker's window 0.2 s
+    acceleration: {panda_joint1: 15, panda_joint2: 7.5, panda_joint3: 10, panda_joint4: 12.5, panda_joint5: 15,
+                   panda_joint6: 20, panda_joint7: 20}   # [rad/s^2] Franka's joint acceleration maxima
