@@ -122,9 +122,9 @@ class Run:
     def export(self, fmt: str = "urdf", out: str | Path | None = None, tracker_root: bool = True,
                tracker_frame: str = "tracker") -> Path:
         """Write an export (urdf, ur, franka, xacro, ros2_control, tf; see docs/export.md); its path."""
-        from stages.export_urdf import run_export
+        from .exports.export_run import export_run
 
-        return run_export(self.path, Path(out) if out else None, tracker_root, fmt, tracker_frame).path
+        return export_run(self.path, Path(out) if out else None, tracker_root, fmt, tracker_frame).path
 
     def compare(self, other: Run | str | Path, sigmas: float = SIGMAS) -> Comparison:
         """This run (before) against `other` (after): the parameters that moved by more than

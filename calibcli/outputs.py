@@ -10,6 +10,7 @@ from pathlib import Path
 
 from .artifacts import split_csv_header
 from .errors import CalibError
+from .run import MEASUREMENTS
 from .textfiles import load_yaml, read_text
 
 
@@ -34,7 +35,7 @@ def protected_files(run: Path) -> dict[Path, str]:
     """Files a run's stages read or wrote -> why they are protected."""
     run = Path(run)
     out: dict[Path, str] = {}
-    artifacts = [*run.glob("*.yaml"), *run.glob("*.csv"), *(run / "measurements").glob("*.csv")]
+    artifacts = [*run.glob("*.yaml"), *run.glob("*.csv"), *(run / MEASUREMENTS).glob("*.csv")]
     for art in artifacts:
         head = _header(art)
         if not isinstance(head.get("schema"), str):

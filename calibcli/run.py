@@ -26,11 +26,20 @@ MEASUREMENTS = "measurements"
 IDENTIFIED = "identified.yaml"
 VERIFICATION = "verification.yaml"
 CALIBRATED_URDF = "calibrated.urdf"
+EXPORTS = {  # calib export-urdf --format F -> the file it writes in RUN/ (unless --out)
+    "urdf": CALIBRATED_URDF,
+    "ur": "ur_kinematics.yaml",
+    "franka": "franka_kinematics.yaml",
+    "xacro": "calibration.xacro",
+    "ros2_control": "ros2_control_offsets.xacro",
+    "tf": "tracker_tf.yaml",
+}
 CORRECTIONS = "corrections.yaml"
 PREDICTIONS = "predictions.csv"
 REPORT = "report"
 REPORT_INDEX = "index.html"  # in REPORT/
 TRUTH = "sim_truth.yaml"  # written by the simulated driver; identify never reads it
+LOCK = ".calib.lock"  # held by the stage writing the run (calibcli/runlock.py)
 SETS = ("calibration", "verification")
 SELECTIONS = {"calibration": SELECTION, "verification": "selection-verification.csv"}
 SELECTION_ADD = "selection-add.csv"  # calib select --add: the next poses that most shrink the uncertainty
@@ -67,6 +76,11 @@ def measurement_path(run: Path, set_name: str) -> Path:
     """RUN/measurements/<set>.csv."""
     _check_set(set_name)
     return run / MEASUREMENTS / f"{set_name}.csv"
+
+
+def bridge_log_path(run: Path, set_name: str) -> Path:
+    """RUN/measurements/<set>.bridge.log: the stderr of the exec driver's bridge process."""
+    return run / MEASUREMENTS / f"{set_name}.bridge.log"
 
 
 def fixed_points_figure(group: str) -> str:

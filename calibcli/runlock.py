@@ -16,8 +16,8 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from .errors import CalibError
+from .run import LOCK
 
-LOCK_NAME = ".calib.lock"
 _held: dict[Path, int] = {}  # lock file -> nesting depth (a stage may call another in one process)
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -30,7 +30,7 @@ def run_lock(run: str | Path, stage: str) -> Iterator[None]:
     if run.exists() and not run.is_dir():
         raise CalibError("is a file, not a run folder: give a folder (it is made when missing)", run)
     run.mkdir(parents=True, exist_ok=True)
-    path = (run / LOCK_NAME).resolve()
+    path = (run / LOCK).resolve()
     if path in _held:
         _held[path] += 1
         try:

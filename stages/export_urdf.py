@@ -1,129 +1,22 @@
 """`calib export-urdf`: the identified geometry in the format its consumer reads (calibrated URDF,
-UR or Franka kinematics YAML, xacro properties, ros2_control offsets, static TF) + corrections.yaml."""
+UR or Franka kinematics YAML, xacro properties, ros2_control offsets, static TF) + corrections.yaml.
+
+The work is calibcli.exports.export_run, which calibcli.api's Run.export calls too.
+"""
 
 from __future__ import annotations
 
-import os
-from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
+from calibcli.exports.export_run import ExportResult, export_run
 
-from calibcli.artifacts import input_path, read_yaml, sha256_file, write_yaml
-from calibcli.calibrated import CalibratedRobot, load_calibrated
-from calibcli.errors import CalibError
-from calibcli.exports import FORMATS, ExportOptions, Geometry, geometry
-from calibcli.outputs import check_output
-from calibcli.plausibility import check_exportable
-from calibcli.run import CORRECTIONS, IDENTIFIED, MODEL, VERIFICATION, load_context, measurement_path
-from calibcli.runlock import writes_run
-from calibcli.se3 import exp6, matrix_to_rpy
+__all__ = ["ExportResult", "run_export"]
 
 
-@dataclass(frozen=True)
-class ExportResult:
-    path: Path  # the exported file
-    corrections: Path
-    doc: dict  # corrections.yaml's body
-    messages: list[str] = field(default_factory=list)  # what the user should know (printed by the command)
-
-
-def corrections(robot: CalibratedRobot) -> dict:
-    """Per-joint origin before and after, the 6-dof correction, and the joint offset."""
-    model, theta = robot.model, robot.theta
-    rows = []
-    for k, pl in enumerate(model.placements[1:], start=1):
-        d = theta[6 * k: 6 * k + 6]
-        T = pl.origin @ exp6(d)
-        entry = {"joint": pl.name, "type": pl.motion or "fixed",
-                 "nominal": {"xyz": pl.origin[:3, 3], "rpy": matrix_to_rpy(pl.origin[:3, :3])},
-                 "calibrated": {"xyz": T[:3, 3], "rpy": matrix_to_rpy(T[:3, :3])},
-                 "delta": dict(zip(("tx", "ty", "tz", "rx", "ry", "rz"), (float(v) for v in d)))}
-        if pl.motion is not None:
-            ax = int(np.argmax(np.abs(pl.axis)))
-            sign = float(np.sign(pl.axis[ax]))
-            entry["offset"] = float(sign * d[3 + ax] if pl.motion == "revolute" else sign * d[ax])
-            for term, sl in model.joint_blocks:  # the joint terms' values on this joint
-                if term.name in robot.terms:
-                    for p, v in zip(model.parameters[sl], theta[sl]):
-                        if p.element == pl.name:
-                            entry[p.group] = float(v)
-        rows.append(entry)
-    T = model.placements[0].origin
-    outside = [t.name for t, _ in model.joint_blocks if t.name in robot.terms and not t.in_urdf]
-    note = (f"{' and '.join(outside)} cannot be expressed in a URDF: the URDF holds the geometric "
-            "calibration; `calib predict` applies the full model") if outside else ""
-    return {"tracker_to_base": {"xyz": T[:3, 3], "rpy": matrix_to_rpy(T[:3, :3])},
-            "markers": {m: model.marker_points(theta)[j] for j, m in enumerate(model.marker_names)},
-            "joints": rows, "note": note}
-
-
-def left_out_messages(robot: CalibratedRobot, geo: Geometry, run: Path, fmt: str) -> list[str]:
-    """What a geometric-only export leaves out of the identified model, how much that moves the
-    markers on the calibration poses, and what still applies the full model."""
-    if not geo.left_out:
-        return []
-    from calibcli.terms import joint_term
-
-    what = "; ".join(f"{t}: {next(iter(joint_term(t).groups.values()))}" for t in geo.left_out)
-    out = [f"{' and '.join(geo.left_out)} {'were' if len(geo.left_out) > 1 else 'was'} identified ({what}), but "
-           f"the {fmt} export holds the geometric model only: robot descriptions have no place for them."]
-    mpath = measurement_path(run, "calibration")
-    if mpath.is_file():
-        from calibcli.measurements import load_measurements
-
-        model = robot.model
-        data = load_measurements(mpath, list(model.joint_names), list(model.marker_names), rerun=f"calib measure {run}")
-        full = robot.predict(data.Q, data.direction)[0]
-        geometric = model.points_at(robot.theta, model.tool_frames(robot.theta, data.Q))
-        d = np.linalg.norm(full - geometric, axis=2)
-        out.append(f"On the calibration poses that leaves the markers {1e3 * np.sqrt(np.mean(d ** 2)):.3f} mm RMS "
-                   f"({1e3 * d.max():.3f} mm at most) from the full model's prediction.")
-    out.append(f"`calib predict {run} --file joints.csv` (and calibcli.api's Run.predict) still apply the full model: "
-               "marker positions and tool poses for joint rows in visiting order, with the joint terms included.")
-    return out
-
-
-def _require_tracker(run: Path) -> None:
-    """Refuse a TF of the tracker when the campaign never saw it (fixed points, distances only)."""
-    from calibcli.artifacts import read_yaml
-
-    doc = read_yaml(run / IDENTIFIED, "calib/identified", rerun=f"calib identify {run}")
-    if not any(p.get("group") == "base" and p.get("status") == "estimated" for p in doc.get("parameters", [])):
-        raise CalibError("its campaign does not observe the tracker -> base placement (no tracker, or fixed "
-                         "points and distances only), so there is no tracker transform to export", run / IDENTIFIED)
-
-
-@writes_run("export-urdf")
 def run_export(run: Path, out: Path | None = None, tracker_root: bool = True, fmt: str = "urdf",
                tracker_frame: str = "tracker", force: bool = False) -> ExportResult:
     """Write RUN/<the format's file> (or `out`) and RUN/corrections.yaml.
 
     A model identify or verify flagged as physically implausible is refused unless `force`.
     """
-    if fmt not in FORMATS:
-        raise CalibError(f"unknown export format '{fmt}'; use one of {', '.join(FORMATS)}", None, "--format")
-    spec = FORMATS[fmt]
-    if out is not None and out.is_dir():
-        raise CalibError(f"is a folder; give the file to write (e.g. {out / spec.file})", out, "--out")
-    ctx = load_context(run)
-    robot = load_calibrated(ctx)
-    if not force:
-        verification = run / VERIFICATION
-        check_exportable(run, read_yaml(run / IDENTIFIED, "calib/identified", f"calib identify {run}"),
-                         read_yaml(verification, "calib/verification", f"calib verify {run}", check_inputs=False)
-                         if verification.is_file() else None)
-    if fmt == "tf":
-        _require_tracker(run)
-    geo = geometry(robot)
-    path = check_output(out, run, run / spec.file) if out else run / spec.file
-    inputs = {"model": run / MODEL, "identified": run / IDENTIFIED}
-    messages = spec.write(geo, path, inputs, spec.schema, ExportOptions(tracker_root, tracker_frame))
-    messages = messages + left_out_messages(robot, geo, run, fmt)
-    record = {"path": os.path.relpath(path, run), "sha256": sha256_file(path)}
-    if fmt == "urdf":
-        doc = corrections(robot) | {"urdf": record | {"source": os.path.relpath(input_path(run / MODEL, ctx.doc, "urdf"), run)}}
-    else:
-        doc = corrections(robot) | {"export": {"format": fmt} | record}
-    cpath = write_yaml(run / CORRECTIONS, "calib/corrections", doc, inputs)
-    return ExportResult(path, cpath, doc, messages)
+    return export_run(run, out, tracker_root, fmt, tracker_frame, force)

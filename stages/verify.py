@@ -74,7 +74,7 @@ def evaluate(ctx: RunContext, cal: CalibratedRobot, data: MeasurementSet, reregi
                  "calibrated": [None if not np.isfinite(v) else float(v) for v in e_cal[i]]}
                 for i, p in enumerate(data.poses)]
     return {"poses": len(data.poses), "readings": int(seen.sum()), "markers": list(ctx.model.marker_names),
-            "model": "identified.yaml (" + ("base re-registered" if reregister else "identified base") + ")",
+            "model": f"{IDENTIFIED} (" + ("base re-registered" if reregister else "identified base") + ")",
             "nominal": s_nom, "calibrated": s_cal, "improvement_percent": improvement,
             "per_marker": per_marker, "per_pose": per_pose}
 
@@ -94,7 +94,7 @@ def run_verify(run: Path, plot: bool = True, reregister: bool = False) -> Verify
     png = None
     if fixed.all():  # tracker-free: no marker position to compare, only the fixed points' figures
         doc = {"poses": len(data.poses), "readings": len(data.poses), "markers": list(ctx.model.marker_names),
-               "model": "identified.yaml"}
+               "model": IDENTIFIED}
     else:
         doc = evaluate(ctx, cal, data.subset(~fixed), reregister)
         e_nom = np.array([[np.nan if v is None else v for v in p["nominal"]] for p in doc["per_pose"]])

@@ -15,9 +15,9 @@ from calibcli.collision import (
     build_scene,
     colliding,
     drop_pairs,
-    obstacle_shape,
     pair_hits,
 )
+from calibcli.collision_shapes import obstacle_shape
 from calibcli.errors import CalibError
 from calibcli.run import load_context
 from calibcli.se3 import transform

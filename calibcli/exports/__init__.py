@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from ..run import EXPORTS
 from . import franka, ros2_control, static_tf, ur, urdf, xacro
 from .geometry import ExportOptions, Geometry, geometry
 
@@ -18,23 +19,23 @@ __all__ = ["FORMATS", "ExportFormat", "ExportOptions", "Geometry", "geometry"]
 @dataclass(frozen=True)
 class ExportFormat:
     name: str
-    file: str  # default file name in the run folder
+    file: str  # default file name in the run folder (calibcli.run.EXPORTS)
     schema: str  # the artifact schema in the file's header comment
     what: str
     write: Callable[..., list[str]]
 
 
 FORMATS: dict[str, ExportFormat] = {f.name: f for f in (
-    ExportFormat("urdf", "calibrated.urdf", "calib/export-urdf", "the calibrated URDF (tracker and marker links)",
+    ExportFormat("urdf", EXPORTS["urdf"], "calib/export-urdf", "the calibrated URDF (tracker and marker links)",
                  urdf.write),
-    ExportFormat("ur", "ur_kinematics.yaml", "calib/export-ur", "ur_description's kinematics YAML (UR ROS drivers)",
+    ExportFormat("ur", EXPORTS["ur"], "calib/export-ur", "ur_description's kinematics YAML (UR ROS drivers)",
                  ur.write),
-    ExportFormat("franka", "franka_kinematics.yaml", "calib/export-franka", "franka_description's kinematics.yaml",
+    ExportFormat("franka", EXPORTS["franka"], "calib/export-franka", "franka_description's kinematics.yaml",
                  franka.write),
-    ExportFormat("xacro", "calibration.xacro", "calib/export-xacro",
+    ExportFormat("xacro", EXPORTS["xacro"], "calib/export-xacro",
                  "xacro properties of the calibrated joint origins, for your own xacro", xacro.write),
-    ExportFormat("ros2_control", "ros2_control_offsets.xacro", "calib/export-ros2-control",
+    ExportFormat("ros2_control", EXPORTS["ros2_control"], "calib/export-ros2-control",
                  "joint offsets as ros2_control transmissions (offsets-only models)", ros2_control.write),
-    ExportFormat("tf", "tracker_tf.yaml", "calib/export-tf",
+    ExportFormat("tf", EXPORTS["tf"], "calib/export-tf",
                  "the tracker -> robot root transform as a static TF", static_tf.write),
 )}
