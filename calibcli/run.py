@@ -96,19 +96,67 @@ def report_path(run: Path, name: str = REPORT_INDEX) -> Path:
     return run / REPORT / name
 
 
-# The artifacts of a run (path relative to RUN, schema, the stage that writes it), in pipeline order.
-ARTIFACTS: tuple[tuple[str, str, str], ...] = (
-    (MODEL, "calib/model", "model"),
-    (SAMPLES, "calib/samples", "sample"),
-    *((SELECTIONS[s], "calib/selection", "select") for s in SETS),
-    (SELECTION_ADD, "calib/selection", "select"),
-    *((f"{MEASUREMENTS}/{s}.csv", "calib/measurements", "measure") for s in SETS),
-    (IDENTIFIED, "calib/identified", "identify"),
-    (VERIFICATION, "calib/verification", "verify"),
-    (CORRECTIONS, "calib/corrections", "export-urdf"),
-    (PREDICTIONS, "calib/predictions", "predict"),
-    (TRUTH, "calib/truth", "measure"),
+@dataclass(frozen=True)
+class RunFile:
+    """One entry of the run folder: its path in RUN/, the command that writes it, what it holds."""
+
+    path: str
+    made_by: str  # "calib <stage> [options]"
+    what: str
+    schema: str = ""  # the artifact schema of its header; "" for files without one
+
+    @property
+    def stage(self) -> str:
+        return self.made_by.split()[1]
+
+
+# The run folder in pipeline order: docs/artifacts.md shows layout_text() and the Makefile's
+# artifact targets follow it (tests/test_run_layout.py checks both).
+LAYOUT: tuple[RunFile, ...] = (
+    RunFile(MODEL, "calib model", "the calibration model: chain, joints, markers, parameters, identifiable set",
+            "calib/model"),
+    RunFile(ROBOT_URDF, "calib model", "only for a DH cell: the URDF generated from the table"),
+    RunFile(SAMPLES, "calib sample", "candidate configurations that pass the workspace, visibility and collision "
+            "checks", "calib/samples"),
+    RunFile(SELECTIONS["calibration"], "calib select", "the configurations to measure for calibration, in travel "
+            "order", "calib/selection"),
+    RunFile(SELECTIONS["verification"], "calib select --set verification", "configurations for the verification "
+            "set", "calib/selection"),
+    RunFile(SELECTION_ADD, "calib select --add N", "the next poses that most shrink the predicted uncertainty",
+            "calib/selection"),
+    RunFile(f"{MEASUREMENTS}/calibration.csv", "calib measure", "the tracker's marker positions at each "
+            "calibration pose (+ joint readings)", "calib/measurements"),
+    RunFile(f"{MEASUREMENTS}/verification.csv", "calib measure --set verification", "the same for the "
+            "verification poses", "calib/measurements"),
+    RunFile(f"{MEASUREMENTS}/<set>.bridge.log", "calib measure --driver exec", "what the bridge process (exec, "
+            "ros, hand-guided) wrote on its stderr"),
+    RunFile(IDENTIFIED, "calib identify", "identified parameters, their uncertainty, residuals and fit statistics",
+            "calib/identified"),
+    RunFile(VERIFICATION, "calib verify", "errors on the verification set, nominal vs calibrated model",
+            "calib/verification"),
+    RunFile(CALIBRATED_URDF, "calib export-urdf", "the robot's URDF with the identified geometry"),
+    RunFile(f"{EXPORTS['ur']}, ...", "calib export-urdf --format F", f"the same geometry for the other formats "
+            f"({', '.join(f for k, f in EXPORTS.items() if k not in ('urdf', 'ur'))}; docs/export.md)"),
+    RunFile(CORRECTIONS, "calib export-urdf", "per-joint origin corrections, and which file was exported",
+            "calib/corrections"),
+    RunFile(PREDICTIONS, "calib predict", "marker positions and tool poses predicted for given joint values",
+            "calib/predictions"),
+    RunFile(f"{REPORT}/", "calib report", f"the report page {REPORT_INDEX} and its plots ({SAMPLES_FIGURE}, "
+            f"{VERIFICATION_FIGURE}, ...; sample and verify draw theirs too)"),
+    RunFile(TRUTH, "calib measure --driver sim", "the true parameters it simulated; identify never reads it",
+            "calib/truth"),
+    RunFile(LOCK, "calib <stage>", "held by the stage writing the run; says who held it last"),
 )
+
+# The artifacts of a run (path relative to RUN, schema, the stage that writes it), in pipeline order.
+ARTIFACTS: tuple[tuple[str, str, str], ...] = tuple((f.path, f.schema, f.stage) for f in LAYOUT if f.schema)
+
+
+def layout_text() -> str:
+    """The run folder as docs/artifacts.md shows it: one line a file, its command and what it holds."""
+    wide = max(len(f.path) for f in LAYOUT) + 2
+    made = max(len(f.made_by) for f in LAYOUT) + 2
+    return "RUN/\n" + "".join(f"  {f.path:<{wide}}{f.made_by:<{made}}{f.what}\n" for f in LAYOUT)
 
 
 def default_run(cell_path: Path | None, run: Path | None) -> Path:

@@ -132,3 +132,19 @@ def pinocchio_fk(urdf_path: Path, base_link: str, tool_link: str, names, Q: np.n
         pin.framesForwardKinematics(pm, data, full(q))
         out.append((data.oMf[fb].inverse() * data.oMf[ft]).homogeneous)
     return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def ur10e(tmp_path_factory):
+    """The shared identified UR10e run (built once a session, core_fixtures.ur10e_identified)."""
+    from core_fixtures import ur10e_identified
+
+    return ur10e_identified(tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def panda(tmp_path_factory):
+    """The shared identified Panda run of the export tests (export_fixtures.panda_identified)."""
+    from export_fixtures import panda_identified
+
+    return panda_identified(tmp_path_factory)

@@ -12,14 +12,13 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 import yaml
-from core_fixtures import PANDA_CELL, UR10E_CELL, cli, err_text, identify, make_model, sim_run, ur10e_identified
+from core_fixtures import PANDA_CELL, UR10E_CELL, cli, err_text, identify, make_model, sim_run
 from export_fixtures import (
     TOL,
     chain_names,
     export,
     identified,
     markers_from,
-    panda_identified,
     pinocchio_tool,
     predictions,
     quat_matrix,
@@ -33,16 +32,6 @@ from export_fixtures import (
 
 from calibcli.run import load_context
 from stages.export_urdf import run_export
-
-
-@pytest.fixture(scope="module")
-def ur10e(tmp_path_factory):
-    return ur10e_identified(tmp_path_factory)
-
-
-@pytest.fixture(scope="module")
-def panda(tmp_path_factory):
-    return panda_identified(tmp_path_factory)
 
 
 @pytest.fixture(params=["ur10e", "panda"])

@@ -6,15 +6,13 @@ forward kinematics independent of calib's chain, compared with calib's predictio
 from __future__ import annotations
 
 import numpy as np
-import pytest
 import yaml
-from core_fixtures import cli, err_text, identify, sim_run, ur10e_identified
+from core_fixtures import cli, err_text, identify, sim_run
 from export_fixtures import (
     TOL,
     chain_names,
     export,
     markers_from,
-    panda_identified,
     pinocchio_tool,
     predictions,
     rot_x,
@@ -25,17 +23,6 @@ from export_fixtures import (
     urdf_origin,
     xacro_urdf,
 )
-
-
-@pytest.fixture(scope="module")
-def ur10e(tmp_path_factory):
-    return ur10e_identified(tmp_path_factory)
-
-
-@pytest.fixture(scope="module")
-def panda(tmp_path_factory):
-    return panda_identified(tmp_path_factory)
-
 
 # ---------------------------------------------------------------- ur_description
 UR_KEYS = ["shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3"]

@@ -47,6 +47,7 @@ class Artifact:
     SCHEMA: ClassVar[str] = ""
     STAGE: ClassVar[str] = ""  # `calib STAGE RUN ...` remakes it
     CSV: ClassVar[bool] = False  # a CSV artifact: the document is its '#' header
+    PER_SET: ClassVar[bool] = False  # one file per measurement set: remaking one names its --set
 
     header: Header
 
@@ -61,9 +62,9 @@ class Artifact:
         return [f for f in dataclasses.fields(cls) if f.name != "header" and f.metadata.get("doc", True)]
 
     @classmethod
-    def remake(cls, run: Path | str) -> str:
-        """The command that (re)makes this artifact in RUN."""
-        return f"calib {cls.STAGE} {run}"
+    def remake(cls, run: Path | str, set_name: str = "calibration") -> str:
+        """The command that (re)makes this artifact in RUN (the file of `set_name`, for PER_SET ones)."""
+        return f"calib {cls.STAGE} {run}" + (f" --set {set_name}" if cls.PER_SET and set_name != "calibration" else "")
 
     @classmethod
     def from_doc(cls: type[T], doc: Any, path: Path | str, **extra: Any) -> T:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from .base import Artifact
@@ -20,10 +19,6 @@ class Corrections(Artifact):
     note: str
     urdf: dict[str, str] | None = None  # --format urdf: path, sha256, source (the input URDF)
     export: dict[str, str] | None = None  # the other formats: format, path, sha256
-
-    @classmethod
-    def remake(cls, run: Path | str) -> str:
-        return f"calib export-urdf {run}"
 
     def joint_rows(self) -> list[list[str]]:
         """(joint, |dt| mm, |dr| mrad, offset mrad or mm): the export command's table."""

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from .base import NOT_IN_DOC, Artifact
@@ -17,6 +16,7 @@ class Measurements(Artifact):
     SCHEMA = "calib/measurements"
     STAGE = "measure"
     CSV = True
+    PER_SET = True
 
     driver: str
     set: str
@@ -25,10 +25,6 @@ class Measurements(Artifact):
     markers: list[str]
     extra: dict[str, Any] = field(default_factory=dict, metadata=NOT_IN_DOC)  # the driver's settings (sim, rosbag...)
     table: Any = field(default=None, compare=False, repr=False, metadata=NOT_IN_DOC)
-
-    @classmethod
-    def remake(cls, run: Path | str, set_name: str = "calibration") -> str:
-        return f"calib measure {run}" + (" --set verification" if set_name == "verification" else "")
 
     @classmethod
     def table_options(cls) -> dict[str, Any]:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from .base import NOT_IN_DOC, Artifact
@@ -18,6 +17,7 @@ class Selection(Artifact):
     SCHEMA = "calib/selection"
     STAGE = "select"
     CSV = True
+    PER_SET = True
 
     set: str
     method: str
@@ -39,10 +39,6 @@ class Selection(Artifact):
     evaluations: int | None = None
     timing: dict[str, float] | None = None
     table: Any = field(default=None, compare=False, repr=False, metadata=NOT_IN_DOC)
-
-    @classmethod
-    def remake(cls, run: Path | str, set_name: str = "calibration") -> str:
-        return f"calib select {run}" + (" --set verification" if set_name == "verification" else "")
 
     @classmethod
     def table_options(cls) -> dict[str, Any]:

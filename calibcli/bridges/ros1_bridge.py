@@ -19,14 +19,13 @@ import time
 from typing import Any, Dict, List, Optional, Tuple
 
 try:
-    from .ros_core import BridgeCore, Link, MarkerBuffer, serve
+    from .ros_core import BridgeCore, Link, MarkerBuffer, run_bridge
     from .ros_tracker import TrackerTopics
 except ImportError:  # run as a script: this folder is sys.path[0]
-    from ros_core import BridgeCore, Link, MarkerBuffer, serve  # type: ignore[no-redef]
+    from ros_core import BridgeCore, Link, MarkerBuffer, run_bridge  # type: ignore[no-redef]
     from ros_tracker import TrackerTopics  # type: ignore[no-redef]
 
 NAME = "ros1_bridge"
-JOINT_STATE = "sensor_msgs/JointState"
 TRAJECTORY = "trajectory_msgs/JointTrajectory"
 
 
@@ -142,19 +141,11 @@ class Ros1Link(Link):
         """Wait for the topics (topic_timeout), check their types, subscribe and connect the command."""
         s = core.s
         assert s is not None
-        wanted = {s.text["joint_states"]: "joint states"}
-        wanted.update(s.tracker.roles)
         deadline = time.monotonic() + s.topic_timeout
-        pubs, why = wait_published(self.master, wanted, s.topic_timeout)
+        pubs, why = wait_published(self.master, s.wanted_topics(), s.topic_timeout)
+        why = why or s.wrong_type(pubs)
         if why:
             return why
-        js = s.text["joint_states"]
-        if pubs[js] != JOINT_STATE:
-            return f"topic {js} carries {pubs[js]}, not {JOINT_STATE}"
-        for topic in s.tracker.roles:
-            why = s.tracker.check_type(topic, pubs[topic])
-            if why:
-                return why
         why = self._connect_command(core, deadline)
         if why:
             return why
@@ -250,23 +241,9 @@ class Ros1Link(Link):
 
 
 def main() -> int:
-    """Keep stdout for the protocol only (rospy may print), then serve calib's requests."""
-    proto = os.fdopen(os.dup(1), "w", buffering=1, encoding="utf-8")
-    os.dup2(2, 1)
-    sys.stdout = sys.stderr
-    try:
-        link = Ros1Link()
-    except SystemExit as exc:
-        sys.stderr.write(f"{exc}\n")
-        return 2
-    except ImportError as exc:
-        sys.stderr.write(f"{NAME}: {exc} under {sys.executable}: run `make system-deps` (Debian's python3-rospy), "
-                         "source your ROS 1 setup.bash, or set measure.ros.python\n")
-        return 2
-    try:
-        return serve(BridgeCore(link), NAME, sys.stdin, proto)
-    finally:
-        link.close()
+    """Serve calib's requests over rospy."""
+    return run_bridge(Ros1Link, NAME, f" under {sys.executable}: run `make system-deps` (Debian's python3-rospy), "
+                      "source your ROS 1 setup.bash, or set measure.ros.python")
 
 
 if __name__ == "__main__":

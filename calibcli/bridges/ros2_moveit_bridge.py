@@ -19,10 +19,10 @@ import time
 from typing import Any, Dict, List, Optional, Tuple
 
 try:
-    from .ros_core import BridgeCore, Link, serve
+    from .ros_core import BridgeCore, Link, run_bridge
     from .ros_tracker import plain_type
 except ImportError:  # run as a script: this folder is sys.path[0]
-    from ros_core import BridgeCore, Link, serve  # type: ignore[no-redef]
+    from ros_core import BridgeCore, Link, run_bridge  # type: ignore[no-redef]
     from ros_tracker import plain_type  # type: ignore[no-redef]
 
 NAME = "ros2_bridge"
@@ -53,8 +53,7 @@ class Ros2Link(Link):
     def check_graph(self, core: BridgeCore) -> Optional[str]:
         s = core.s
         assert s is not None
-        wanted = {s.text["joint_states"]: "joint states"}
-        wanted.update(s.tracker.roles)
+        wanted = s.wanted_topics()
         deadline = time.monotonic() + s.topic_timeout
         graph = self._graph()
         while any(t not in graph for t in wanted) and time.monotonic() < deadline:
@@ -64,14 +63,7 @@ class Ros2Link(Link):
         for topic, role in wanted.items():
             if topic not in graph:
                 return f"no topic {topic} ({role}, measure.ros in the cell) in the ROS 2 graph; topics: {listing}"
-        js = s.text["joint_states"]
-        if graph[js] != "sensor_msgs/JointState":
-            return f"topic {js} carries {graph[js]}, not sensor_msgs/JointState"
-        for topic in s.tracker.roles:
-            why = s.tracker.check_type(topic, graph[topic])
-            if why:
-                return why
-        why = self._connect(core, deadline)
+        why = s.wrong_type(graph) or self._connect(core, deadline)
         if why:
             return why
         from rosidl_runtime_py.utilities import get_message
@@ -79,7 +71,7 @@ class Ros2Link(Link):
 
         joints, markers = core.joints, core.markers
         assert joints is not None and markers is not None
-        self.node.create_subscription(JointState, js, lambda m: joints.add(list(m.name), list(m.position)), 200)
+        self.node.create_subscription(JointState, s.text["joint_states"], lambda m: joints.add(list(m.name), list(m.position)), 200)
         for topic in s.tracker.roles:
             cls = get_message(graph[topic].replace("/", "/msg/"))
             self.node.create_subscription(cls, topic, lambda m, t=topic, ty=graph[topic]: markers.add(t, ty, m), 200)
@@ -181,20 +173,9 @@ class Ros2Link(Link):
 
 
 def main() -> int:
-    """Keep stdout for the protocol only, then serve calib's requests."""
-    proto = os.fdopen(os.dup(1), "w", buffering=1, encoding="utf-8")
-    os.dup2(2, 1)
-    sys.stdout = sys.stderr
-    try:
-        link = Ros2Link()
-    except ImportError as exc:
-        sys.stderr.write(f"{NAME}: {exc}: source your ROS 2 setup.bash (and install its message packages) "
-                         "before calib measure, or set measure.ros.python\n")
-        return 2
-    try:
-        return serve(BridgeCore(link), NAME, sys.stdin, proto)
-    finally:
-        link.close()
+    """Serve calib's requests over rclpy."""
+    return run_bridge(Ros2Link, NAME, ": source your ROS 2 setup.bash (and install its message packages) before "
+                      "calib measure, or set measure.ros.python")
 
 
 if __name__ == "__main__":

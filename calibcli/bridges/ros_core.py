@@ -9,11 +9,12 @@ without ROS. Standard library only, Python 3.8+ (it runs under ROS's Python, oft
 from __future__ import annotations
 
 import math
+import os
 import sys
 import threading
 import time
 from collections import deque
-from typing import Any, Deque, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Deque, Dict, List, Optional, Sequence, Tuple
 
 try:
     from .protocol import PROTOCOL
@@ -24,6 +25,7 @@ except ImportError:  # run as a script by ROS's Python: this folder is sys.path[
     from protocol import serve as serve_protocol  # type: ignore[no-redef]
     from ros_tracker import ConfigError, TrackerTopics, robust_mean  # type: ignore[no-redef]
 WHERE = "measure.ros"
+JOINT_STATE = "sensor_msgs/JointState"
 NUMBERS: Dict[str, float] = {
     "speed": 0.5,  # [rad/s or m/s] fastest joint speed of a move: sets the trajectory's duration
     "min_move_time": 1.0,  # [s] shortest trajectory
@@ -75,6 +77,23 @@ class Settings:
             raise ConfigError("names no robot command: give command: TOPIC (trajectory_msgs/JointTrajectory) or "
                               "action: NAME (control_msgs/FollowJointTrajectory)", where)
         self.tracker = TrackerTopics(raw, markers, where)
+
+    def wanted_topics(self) -> Dict[str, str]:
+        """Topic -> role of every topic that must be published: the joint states and the tracker's."""
+        wanted = {self.text["joint_states"]: "joint states"}
+        wanted.update(self.tracker.roles)
+        return wanted
+
+    def wrong_type(self, types: Dict[str, str]) -> Optional[str]:
+        """Why the graph's message types (topic -> type) do not fit these topics; None when they do."""
+        js = self.text["joint_states"]
+        if types[js] != JOINT_STATE:
+            return f"topic {js} carries {types[js]}, not {JOINT_STATE}"
+        for topic in self.tracker.roles:
+            why = self.tracker.check_type(topic, types[topic])
+            if why:
+                return why
+        return None
 
     def __getattr__(self, key: str) -> float:
         num = self.__dict__.get("num", {})
@@ -345,6 +364,26 @@ class BridgeCore:
                 return {"ok": False, "error": "bad_request", "message": "hello first"}
             return getattr(self, op)(req)
         return {"ok": False, "error": "unknown_op", "message": f"unknown op {op!r}"}
+
+
+def run_bridge(make_link: Callable[[], Link], name: str, missing: str) -> int:
+    """A bridge process: stdout kept for the protocol only (ROS libraries may print), the link made
+    (`missing` follows the ImportError when its ROS Python is not there), calib's requests served."""
+    proto = os.fdopen(os.dup(1), "w", buffering=1, encoding="utf-8")
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    try:
+        link = make_link()
+    except SystemExit as exc:
+        sys.stderr.write(f"{exc}\n")
+        return 2
+    except ImportError as exc:
+        sys.stderr.write(f"{name}: {exc}{missing}\n")
+        return 2
+    try:
+        return serve(BridgeCore(link), name, sys.stdin, proto)
+    finally:
+        link.close()
 
 
 def serve(core: BridgeCore, name: str, stdin: Any = None, stdout: Any = None) -> int:

@@ -110,6 +110,11 @@ class TrackerTopics:
 
     def points(self, topic: str, msgtype: str, msg: Any) -> List[Tuple[str, Point]]:
         """The (marker, [x, y, z]) pairs one message on `topic` carries."""
+        return [(m, p) for m, p, _ in self.stamped_points(topic, msgtype, msg)]
+
+    def stamped_points(self, topic: str, msgtype: str, msg: Any) -> List[Tuple[str, Point, Any]]:
+        """(marker, [x, y, z], the part of the message whose header stamps it) for one message on
+        `topic`: a MarkerArray's markers and a tf message's transforms carry their own stamps."""
         role = self.roles[topic]
         t = plain_type(msgtype)
         if role == "marker_array":
@@ -119,7 +124,7 @@ class TrackerTopics:
                     continue
                 m = self.ids.get(str(mk.id)) or self.ids.get(f"{mk.ns}/{mk.id}") or self.ids.get(str(mk.ns))
                 if m is not None:
-                    out.append((m, xyz(mk.pose.position)))
+                    out.append((m, xyz(mk.pose.position), mk))
             return out
         if role == "rigid_body":
             if t.endswith("TFMessage"):
@@ -130,9 +135,9 @@ class TrackerTopics:
             out = []
             for item, typ in items:
                 q, p = pose_of(item, typ)
-                out.extend((m, _apply(q, p, b)) for m, b in self.body.items())
+                out.extend((m, _apply(q, p, b), item) for m, b in self.body.items())
             return out
-        return [(role, point_of(msg, t))]
+        return [(role, point_of(msg, t), msg)]
 
 
 def xyz(v: Any) -> Point:

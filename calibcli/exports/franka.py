@@ -12,22 +12,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .geometry import ExportOptions, Geometry, number, xyz_rpy
-from .vendor import find_joints, tool_correction_notes, vendor_chain
+from .geometry import ExportOptions, Geometry
+from .vendor import vendor_origins
 
 KEYS = [f"joint{i}" for i in range(1, 9)]
-AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 
 def kinematics(geo: Geometry) -> tuple[dict, list[str]]:
     """joint1 ... joint8, each {'kinematic': {x, y, z, roll, pitch, yaw}}, and notes."""
-    names = find_joints(geo, KEYS, "franka_description")
-    vc = vendor_chain(geo, KEYS, names, {names[-1]}, "franka_description")
-    doc = {}
-    for key, joint, T in vc.entries:
-        xyz, rpy = xyz_rpy(T, joint.nominal_rpy)
-        doc[key] = {"kinematic": dict(zip(AXES, [float(number(v)) for v in (*xyz, *rpy)]))}
-    return doc, tool_correction_notes(vc, geo, "franka_description")
+    origins, notes = vendor_origins(geo, KEYS, KEYS, "franka_description", last_fixed=True)
+    return {key: {"kinematic": origin} for key, origin in origins.items()}, notes
 
 
 def write(geo: Geometry, out: Path, inputs: dict[str, Path], schema: str, opts: ExportOptions) -> list[str]:

@@ -15,13 +15,12 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-from .geometry import ExportOptions, Geometry, number, xyz_rpy
-from .vendor import find_joints, tool_correction_notes, vendor_chain
+from .geometry import ExportOptions, Geometry
+from .vendor import vendor_origins
 
 KEYS = ["shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3"]
 JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
           "wrist_3_joint"]
-AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 HASH_POLICY = [
     "hash: UR's driver compares it with the checksum of the calibration stored in the robot's controller",
@@ -36,15 +35,11 @@ HASH_POLICY = [
 
 def kinematics(geo: Geometry) -> tuple[dict, list[str]]:
     """The `kinematics:` section (six origins and the hash) and notes on what it cannot hold."""
-    names = find_joints(geo, JOINTS, "ur_description")
-    vc = vendor_chain(geo, KEYS, names, set(), "ur_description")
-    section: dict = {}
-    for key, joint, T in vc.entries:
-        xyz, rpy = xyz_rpy(T, joint.nominal_rpy)
-        section[key] = dict(zip(AXES, [float(number(v)) for v in (*xyz, *rpy)]))
+    section: dict
+    section, notes = vendor_origins(geo, KEYS, JOINTS, "ur_description")
     digest = hashlib.sha256(repr(sorted(section.items())).encode()).hexdigest()[:16]
     section["hash"] = f"calib_export_{digest}"
-    return section, tool_correction_notes(vc, geo, "ur_description")
+    return section, notes
 
 
 def write(geo: Geometry, out: Path, inputs: dict[str, Path], schema: str, opts: ExportOptions) -> list[str]:

@@ -18,7 +18,9 @@ import numpy as np
 
 from ..errors import CalibError
 from ..se3 import inverse
-from .geometry import Geometry, JointOrigin
+from .geometry import Geometry, JointOrigin, number, xyz_rpy
+
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")  # an origin's fields in ur_description / franka_description
 
 
 @dataclass(frozen=True)
@@ -82,6 +84,25 @@ def vendor_chain(geo: Geometry, keys: list[str], joints: list[str], fixed: set[s
     return VendorChain(tuple(entries), inverse(tail_nom) @ tail_cal, prefix_nominal)
 
 
+def vendor_origins(geo: Geometry, keys: list[str], suffixes: list[str], what: str,
+                   last_fixed: bool = False) -> tuple[dict[str, dict[str, float]], list[str]]:
+    """The vendor file's origins by key (see origin_records) for the joints named by `suffixes`, and
+    the notes on what it cannot hold; `last_fixed`: the vendor's macro makes the last one fixed."""
+    names = find_joints(geo, suffixes, what)
+    vc = vendor_chain(geo, keys, names, {names[-1]} if last_fixed else set(), what)
+    return origin_records(vc), tool_correction_notes(vc, geo, what)
+
+
+def origin_records(vc: VendorChain) -> dict[str, dict[str, float]]:
+    """Each entry's origin as the vendor files spell it: {x, y, z, roll, pitch, yaw} (URDF rpy, the
+    numbers as calib writes them), by vendor key in chain order."""
+    out = {}
+    for key, joint, T in vc.entries:
+        xyz, rpy = xyz_rpy(T, joint.nominal_rpy)
+        out[key] = dict(zip(AXES, [float(number(v)) for v in (*xyz, *rpy)]))
+    return out
+
+
 def tool_correction_notes(vc: VendorChain, geo: Geometry, what: str) -> list[str]:
     """What to say when calib corrected fixed joints after the vendor's last joint."""
     C = vc.tool_correction
@@ -89,8 +110,6 @@ def tool_correction_notes(vc: VendorChain, geo: Geometry, what: str) -> list[str
     dr = float(np.arccos(np.clip((np.trace(C[:3, :3]) - 1) / 2, -1.0, 1.0)))
     if dt < 1e-12 and dr < 1e-12:
         return []
-    from .geometry import number, xyz_rpy
-
     xyz, rpy = xyz_rpy(C)
     return [f"NOTE: calib also corrected the fixed joints after {vc.entries[-1][1].name} ({1e3 * dt:.3f} mm, "
             f"{1e3 * dr:.3f} mrad), which the {what} file cannot hold.",

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ...errors import CalibError
 from .config import BagSettings, tracker
-from .messages import point_of, pose_of, stamp, xyz
 
 
 @dataclass
@@ -24,7 +24,6 @@ class BagData:
     fmt: str = ""
 
 
-
 def bag_paths(path: Path) -> list[Path]:
     """What AnyReader opens: the .bag file, or the ROS 2 bag folder (also given as its .db3/.mcap)."""
     p = path
@@ -35,6 +34,21 @@ def bag_paths(path: Path) -> list[Path]:
     if p.is_file() and p.suffix != ".bag":
         raise CalibError("is neither a ROS 1 .bag file nor a ROS 2 bag folder (with metadata.yaml)", p)
     return [p]
+
+
+def stamp(msg: Any, t_bag: int, use_header: bool) -> float:
+    """Message time [s]: its header stamp, else (zero stamp or stamps: bag) its record time."""
+    if use_header:
+        header = getattr(msg, "header", None)
+        st = getattr(header, "stamp", None)
+        if st is not None:
+            sec = getattr(st, "sec", None)
+            sec = getattr(st, "secs", 0) if sec is None else sec
+            ns = getattr(st, "nanosec", None)
+            ns = getattr(st, "nsecs", 0) if ns is None else ns
+            if sec or ns:
+                return float(sec) + float(ns) * 1e-9
+    return t_bag * 1e-9
 
 
 def read_bag(path: Path, s: BagSettings, joints: list[str]) -> BagData:
@@ -56,16 +70,12 @@ def read_bag(path: Path, s: BagSettings, joints: list[str]) -> BagData:
     names = list(s.markers)
     mindex = {m: k for k, m in enumerate(names)}
     mt: list[list[float]] = [[] for _ in names]
-    mp: list[list[list[float]]] = [[] for _ in names]
+    mp: list[list[tuple[float, float, float]]] = [[] for _ in names]
     tj: list[float] = []
     qs: list[list[float]] = []
     current = [float("nan")] * len(joints)
     known = 0
     seen_names: set[str] = set()
-    ids = checks.ids
-    rb = s.cfg.get("rigid_body") or {}
-    body_points = {mindex[m]: np.asarray(v, float) for m, v in (rb.get("points") or {}).items()}
-    frame = str(rb.get("frame") or rb.get("child_frame") or "")
     scale = s.cfg["scale"]
     try:
         reader = AnyReader(paths, default_typestore=store)
@@ -111,33 +121,10 @@ def read_bag(path: Path, s: BagSettings, joints: list[str]) -> BagData:
                         tj.append(stamp(msg, t_bag, use_header))
                         qs.append(list(current))
                     continue
-                role = roles[con.topic]
-                if role == "marker_array":
-                    for mk in msg.markers:
-                        if int(mk.action) != 0:
-                            continue
-                        m = ids.get(str(mk.id)) or ids.get(f"{mk.ns}/{mk.id}") or ids.get(str(mk.ns))
-                        if m is None:
-                            continue
-                        mt[mindex[m]].append(stamp(mk, t_bag, use_header))
-                        mp[mindex[m]].append(xyz(mk.pose.position))
-                elif role == "rigid_body":
-                    ts = t_bag
-                    if con.msgtype.endswith("TFMessage"):
-                        items = [(tr, "geometry_msgs/msg/TransformStamped") for tr in msg.transforms
-                                 if tr.child_frame_id.lstrip("/") == frame.lstrip("/")]
-                    else:
-                        items = [(msg, con.msgtype)]
-                    for item, typ in items:
-                        R, p = pose_of(item, typ)
-                        ts = stamp(item, t_bag, use_header)
-                        for k, b in body_points.items():
-                            mt[k].append(ts)
-                            mp[k].append(list(R @ b + p))
-                else:
-                    k = mindex[role]
-                    mt[k].append(stamp(msg, t_bag, use_header))
-                    mp[k].append(point_of(msg, con.msgtype))
+                for m, point, item in checks.stamped_points(con.topic, con.msgtype, msg):
+                    k = mindex[m]
+                    mt[k].append(stamp(item, t_bag, use_header))
+                    mp[k].append(point)
     finally:
         reader.close()
     if not tj:
