@@ -16,8 +16,9 @@ from .kinematics import KinematicModel, build_model
 from .textfiles import read_text
 from .urdf import Urdf, parse_urdf
 
-# Every file of a run folder, named here only (stages, the report, the Makefile's documentation
-# and docs/artifacts.md take them from this module).
+# Every file of a run folder, named here only: stages, drivers, exports and the report take them
+# from this module (tests/test_architecture.py), and LAYOUT below is what docs/artifacts.md lists
+# and the Makefile's targets follow (tests/test_run_layout.py).
 MODEL = "model.yaml"
 ROBOT_URDF = "robot.urdf"  # the URDF `calib model` writes for a cell given as a DH table
 SAMPLES = "samples.csv"
