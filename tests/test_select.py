@@ -10,6 +10,7 @@ import pytest
 from design_fixtures import make_run
 
 from calibcli.artifacts import read_csv
+from calibcli.duration import motion_limits
 from calibcli.errors import CalibError
 from calibcli.observability import O1, Design, criterion, make_design
 from calibcli.run import load_context
@@ -22,7 +23,6 @@ from calibcli.search import (
     method,
     random_baseline,
 )
-from calibcli.duration import motion_limits
 from calibcli.travel import (
     approach_poses,
     distances,
