@@ -5,7 +5,8 @@ move of the written plans is resampled densely and checked independently by
 tests/test_motion.py), what the move check adds to `calib select` on the UR10e example (select
 with the check minus select without it, median of 3), and the expected time of each example
 campaign (calibration + verification plans at the default speed factor 0.25) next to the source
-paper's measuring time.
+paper's measuring time, and what ordering the poses for time (the default travel metric) saves
+against ordering them for joint motion.
 
 Run alone: `python bench/bench_moves.py`; `bench/run_all.py` collects `rows()`.
 """
@@ -63,6 +64,9 @@ def cell_rows(name: str, tmp: Path) -> list[Row]:
     total = cal.expected_s + ver.expected_s
     rows.append(Row("measure", f"{name}: expected campaign time, {cal.count} + {ver.count} poses, speed factor 0.25",
                     format_duration(total), f"<= 15 min (paper: {PAPER[name]})", total <= GOAL_S))
+    l1 = run_select(run, metric="l1").expected_s + run_select(run, set_name="verification", metric="l1").expected_s
+    rows.append(Row("select", f"{name}: the same campaign ordered for joint motion (l1) instead of time",
+                    f"{format_duration(l1)} ({total / l1 - 1:+.0%} by time)", "time <= l1", total <= l1))
     return rows
 
 

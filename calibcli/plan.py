@@ -174,7 +174,7 @@ def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, l
                          "and environment collisions every `resolution` m of motion of any robot point; along "
                          "it the robot keeps at least `clearance` m (margin - resolution) from obstacles and "
                          "itself. The first move, from wherever the robot stands to the first row, is not "
-                         "part of the plan."}
+                         "part of the plan: calib measure checks it when the driver reports the robot's joints."}
         if checker.clearance <= 0:
             warnings.append(f"the collision margin {checker.scene.margin:g} m is not above the move resolution "
                             f"{checker.resolution:g} m: the moves are checked, but without a guaranteed clearance; "

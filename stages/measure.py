@@ -94,15 +94,18 @@ def run_measure(run: Path, driver: str, set_name: str = "calibration", options: 
         raise
     guard = MoveGuard(ctx, plan, {"moves": plan_info.get("moves")})
     limits = motion_limits(ctx.cell, ctx.urdf, ctx.model)
+    start_q = mlog.last_q
     try:
-        todo = guard.route(remaining(plan, mlog.done), mlog.last_q)
+        if start_q is None and guard.active:  # fresh: the move from where the robot stands is checked too
+            start_q = drv.current_joints()
+        todo = guard.route(remaining(plan, mlog.done), start_q)
     except BaseException:
         drv.close()
         raise
     drv.resume_from(mlog.last_q, mlog.last_dir)
     skipped = len(plan) - len(todo)
     measured = 0
-    expected = plan_duration(np.array([p.q for p in todo]), [p.kind for p in todo], limits, mlog.last_q)
+    expected = plan_duration(np.array([p.q for p in todo]), [p.kind for p in todo], limits, start_q)
     label = f"measure {set_name} ({driver})"
     source = drv.source()
     try:

@@ -3,6 +3,8 @@ a plan with via poses (time left, edited plans refused, moves outside the plan's
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 import yaml
@@ -189,3 +191,34 @@ def test_moves_outside_the_plan_are_routed(sampled):
     del done[target.pose]
     rest = remaining(plan, done)
     assert rest[-1] is target and all(p.kind != "measure" for p in rest[:-1]) and len(rest) >= 2
+
+
+def test_first_move_of_a_fresh_campaign_is_checked(sampled):
+    """A bridge tells where the robot stands: the move from there to the first row gets vias where
+    it collides, and a robot standing inside the margin is refused before anything moves."""
+    res = run_select(sampled, count=12)
+    ctx = load_context(sampled)
+    header, frame = read_csv(res.path, "calib/selection", "x")
+    cols = [f"q_{j}" for j in ctx.model.joint_names]
+    first = frame[cols].to_numpy(float)[0]
+    _, samples = read_csv(sampled / "samples.csv", "calib/samples", "x")
+    checker = MoveGuard(ctx, [], header)._setup()
+    C = samples[cols].to_numpy(float)
+    blocked = C[~checker.free_moves(C, np.repeat(first[None], len(C), 0))]
+    assert len(blocked)  # samples from which the straight move to the first row collides
+    start = blocked[0]
+    bridge = f"{sys.executable} -m calibcli.bridges.sim_bridge {{run}} --start={','.join(f'{v:.12g}' for v in start)}"
+    m = run_measure(sampled, "exec", options={"command": bridge})
+    _, rows = read_csv(sampled / "measurements" / "calibration.csv", "calib/measurements", "x", check_inputs=False)
+    lead = rows["pose"].tolist()[: rows["pose"].tolist().index(frame["pose"][0])]
+    assert lead and all(p.startswith(f"{frame['pose'][0]}r") for p in lead)  # via rows before the first pose
+    path = np.vstack([start, rows.loc[rows["pose"].isin(lead), cols].to_numpy(float), first])
+    assert checker.free_path(path).all()
+    assert m.expected.total > header["duration"]["total_s"]  # the first move is part of the expectation
+    hit = C[0].copy()
+    while not checker.hits(hit[None])[0]:  # walk joint 2 until the arm is inside the margin somewhere
+        hit[1] += 0.05
+        assert hit[1] < 10
+    inside = f"{sys.executable} -m calibcli.bridges.sim_bridge {{run}} --start={','.join(f'{v:.12g}' for v in hit)}"
+    with pytest.raises(CalibError, match="within the cell's collision margin.*jog it clear"):
+        run_measure(sampled, "exec", options={"command": inside}, restart=True)

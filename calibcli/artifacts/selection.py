@@ -65,7 +65,9 @@ class Selection(Artifact):
         t = self.travel
         before, after = float(t["unordered"]), float(t["ordered"])
         saved = 100 * (1 - after / before) if before > 0 else 0.0
-        rows += [("travel unordered", f"{before:.2f}"), ("travel ordered", f"{after:.2f}"),
+        unit = {"time": " s of moves", "l1": " rad+m of joint motion", "max": " rad+m, largest joint moves"}.get(
+            str(t.get("metric")), "")
+        rows += [("travel unordered", f"{before:.2f}{unit}"), ("travel ordered", f"{after:.2f}{unit}"),
                  ("travel saved", f"{saved:.0f} %"), ("approach poses", str(self.approach_rows))]
         rows += self.motion_rows()
         rows.append(("seconds", f"{(self.timing or {}).get('total_s', float('nan')):.2f}"))

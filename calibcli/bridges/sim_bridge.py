@@ -68,6 +68,12 @@ class SimBridge:
         self.tried: set[tuple[str, str]] = set()
         self.q = (np.asarray(self.ctx.model.lower) + np.asarray(self.ctx.model.upper)) / 2.0
         self.q = np.where(np.isfinite(self.q), self.q, 0.0)
+        if args.start:
+            start = [float(v) for v in args.start.split(",")]
+            if len(start) != len(self.q):
+                raise SystemExit(f"sim_bridge: --start needs {len(self.q)} joint values "
+                                 f"({', '.join(self.ctx.model.joint_names)}), got {len(start)}")
+            self.q = np.array(start)
         self.pose = ""
         self.reading = None
         self.hand = HandGuiding(self.ctx, self.sim.settings, args.noise, args.outliers, args.set) \
@@ -190,6 +196,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--marker-error", type=float, default=TRUTH.marker)
     ap.add_argument("--delay", type=float, default=0.0, help="seconds per move_to")
     ap.add_argument("--faults", default="", help="injected failures, e.g. c003=unreachable,c005=hang:3")
+    ap.add_argument("--start", default="", help="joints the robot stands at before the first move, comma-separated "
+                                                "in the model's order [rad, m] (default: mid-range)")
     ap.add_argument("--hand-guided", action="store_true",
                     help="read_joints with a point gives a new posture with the ball in that fixed point "
                          "(noise: the ball's play, outliers: slip probability)")

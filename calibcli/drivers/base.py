@@ -51,6 +51,12 @@ class Driver(ABC):
         self.start_q = q
         self.start_dir = direction
 
+    def current_joints(self) -> np.ndarray | None:
+        """Where the robot stands before a fresh campaign's first move (in the model's joint order),
+        so that move is checked like the plan's; None when the driver cannot tell (a simulated robot
+        starts at the first row)."""
+        return None
+
     def meta(self) -> dict[str, Any]:
         """Settings recorded in the measurement file's header."""
         return {}

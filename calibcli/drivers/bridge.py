@@ -233,6 +233,10 @@ class ExecDriver(Driver):
         return Reading(target.pose, np.asarray(q, float), np.full((len(self.markers), 3), np.nan), status,
                        time.time(), kind=target.kind, message=message)
 
+    def current_joints(self) -> np.ndarray | None:
+        """The robot's joints, asked of the bridge (read_joints) before the first move."""
+        return self.read_joints()
+
     def read_joints(self, **fields: Any) -> np.ndarray:
         """The joint state now, `fields` passed on (hand-guided recording names the point)."""
         self._start()

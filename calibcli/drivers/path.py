@@ -42,6 +42,10 @@ def remaining(plan: list[PlannedPose], done: dict[str, str]) -> list[PlannedPose
     return with_lead_in(plan, pending)
 
 
+def _joints_text(ctx: RunContext, q: np.ndarray) -> str:
+    return ", ".join(f"{j} {v:.4g}" for j, v in zip(ctx.model.joint_names, np.asarray(q, float)))
+
+
 class MoveGuard:
     """Checks the moves a campaign makes outside the plan's order (built only when one occurs)."""
 
@@ -79,12 +83,17 @@ class MoveGuard:
             jump = prev_q is not None and (prev_i is None or i is None or i != prev_i + 1)
             if jump and not np.allclose(prev_q, p.q, atol=1e-12):
                 checker = self._setup()
+                if not out and checker.hits(np.asarray(prev_q, float)[None])[0]:
+                    raise CalibError(f"the robot stands within the cell's collision margin ({checker.scene.margin:g} m) "
+                                     f"of an obstacle or itself (joints {_joints_text(self.ctx, prev_q)}): no move "
+                                     f"from there is checked safe; jog it clear, near pose {p.pose}, and rerun "
+                                     "`calib measure`", self.ctx.run)
                 if not checker.free_moves(prev_q[None], p.q[None])[0]:
                     vias = checker.vias(np.asarray(prev_q, float), p.q, self._candidates)
                     if vias is None:
-                        raise CalibError(f"no collision-free way found from the robot's joints to pose {p.pose}; "
-                                         "jog the robot to the plan's previous pose and rerun `calib measure`",
-                                         self.ctx.run)
+                        raise CalibError(f"no collision-free way found from the robot's joints "
+                                         f"({_joints_text(self.ctx, prev_q)}) to pose {p.pose}; jog the robot "
+                                         f"near pose {p.pose} and rerun `calib measure`", self.ctx.run)
                     log.info("%d via pose(s) before %s (a move outside the plan's order)", len(vias), p.pose)
                     out += [PlannedPose(f"{p.pose}r{k + 1}", np.asarray(v, float), "via") for k, v in enumerate(vias)]
             out.append(p)
