@@ -180,14 +180,13 @@ class MoveChecker:
     def vias(self, qa: np.ndarray, qb: np.ndarray, candidates: np.ndarray,
              cost: Callable[[np.ndarray], np.ndarray] | None = None) -> list[np.ndarray] | None:
         """Collision-free poses that make qa -> via(s) -> qb free: one of `candidates` (collision-free
-        samples) or of the box corners between qa and qb, cheapest detour first (`cost` of joint
-        steps, default total joint motion), else a path over a roadmap of the samples and the
-        corners. None when neither finds one.
+        samples), cheapest detour first (`cost` of joint steps, default total joint motion), else a
+        path over a roadmap of the samples and the box corners between qa and qb. None when neither
+        finds one.
         """
         qa, qb = np.asarray(qa, float), np.asarray(qb, float)
         cost = cost or (lambda dq: np.abs(dq).sum(-1))
-        K = self.corners(qa, qb) if len(qa) <= MAX_CORNER_JOINTS else np.zeros((0, len(qa)))
-        C = np.vstack([K, np.asarray(candidates, float).reshape(-1, len(qa))])
+        C = np.asarray(candidates, float).reshape(-1, len(qa))
         order = np.argsort(cost(C - qa) + cost(qb - C), kind="stable")[:VIA_CANDIDATES]
         for s in range(0, len(order), BATCH):
             idx = order[s:s + BATCH]
@@ -198,7 +197,8 @@ class MoveChecker:
             both = idx[ok[:k] & ok[k:]]
             if len(both):
                 return [C[both[0]]]
-        return self.roadmap(qa, qb, C, len(K)) if len(C) else None
+        K = self.corners(qa, qb) if len(qa) <= MAX_CORNER_JOINTS else np.zeros((0, len(qa)))
+        return self.roadmap(qa, qb, np.vstack([K, C]), len(K)) if len(K) + len(C) else None
 
     def roadmap(self, qa: np.ndarray, qb: np.ndarray, C: np.ndarray, lead: int = 0) -> list[np.ndarray] | None:
         """Several vias: shortest path over a roadmap of the samples nearest the move, its edges
