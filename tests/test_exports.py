@@ -102,8 +102,9 @@ def test_xacro_properties_round_trip(cell_run, tmp_path, corrections):
 
 def test_xacro_tracker_properties(cell_run, tmp_path):
     """calib_tracker_xyz/rpy put the tracker above the robot's root, as the calibrated URDF does."""
-    props = tmp_path / "calibration.xacro"
+    props = tmp_path / "cell_corrections.xacro"
     export(cell_run, "xacro", props)
+    assert '<xacro:include filename="cell_corrections.xacro"/>' in props.read_text()  # the usage names the file
     values = {e.get("name"): e.get("value") for e in ET.parse(props).getroot()}
     xyz = [float(v) for v in values["calib_tracker_xyz"].split()]
     rpy = [float(v) for v in values["calib_tracker_rpy"].split()]
@@ -123,6 +124,7 @@ def test_ros2_control_offsets_round_trip(offsets_run, tmp_path):
     """SimpleTransmission: joint = actuator / reduction + offset, applied to the nominal URDF."""
     path = tmp_path / "offsets.xacro"
     export(offsets_run, "ros2_control", path)
+    assert '<xacro:include filename="offsets.xacro"/>' in path.read_text()  # the usage names the file written
     ns = {"xacro": "http://www.ros.org/wiki/xacro"}
     macro = ET.parse(path).getroot().find("xacro:macro", ns)
     trans = {}

@@ -52,7 +52,7 @@ def write(geo: Geometry, out: Path, inputs: dict[str, Path], schema: str, opts: 
         "calib: joint offsets (rad, m for prismatic joints) as ros2_control SimpleTransmissions:",
         "joint_position = actuator_position / mechanical_reduction + offset. Keep the nominal URDF.",
         "Usage, inside your <ros2_control> tag (after its <hardware> and <joint> elements):",
-        '  <xacro:include filename="ros2_control_offsets.xacro"/>   (this file)',
+        f'  <xacro:include filename="{out.name}"/>   (this file)',
         f"  <xacro:{MACRO}/>",
         "Your hardware interface must load its transmissions from the URDF (transmission_interface);",
         "one that does not can take the same values from corrections.yaml (joints[].offset).",

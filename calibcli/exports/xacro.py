@@ -43,14 +43,14 @@ def properties(geo: Geometry) -> list[tuple[str, str, str]]:
     return out
 
 
-def usage(geo: Geometry) -> list[str]:
+def usage(geo: Geometry, filename: str) -> list[str]:
     j = next((j for j in geo.joints if j.movable), geo.joints[0])
     x, y, z = (number(v) for v in j.nominal_xyz)
     r, p, w = (number(v) for v in j.nominal_rpy)
     n = prefix(j.name)
     return [
         "Usage, in your robot's xacro:",
-        '  <xacro:include filename="calibration.xacro"/>   (this file, path relative to your xacro)',
+        f'  <xacro:include filename="{filename}"/>   (this file, path relative to your xacro)',
         f'  <joint name="{j.name}" type="{j.urdf_type}">',
         f'    <origin xyz="${{{n}_xyz}}" rpy="${{{n}_rpy}}"/>',
         "    ... parent, child, axis, limit as before ...",
@@ -76,6 +76,6 @@ def write(geo: Geometry, out: Path, inputs: dict[str, Path], schema: str, opts: 
         lines.append(f'  <xacro:property name="{name}" value="{value}"/>')
     lines.append("</robot>")
     notes = [f"calib: calibrated joint origins of {geo.robot_name} ({geo.base_link} -> {geo.tool_link}) as xacro "
-             "properties.", "rpy is URDF's: R = Rz(yaw) Ry(pitch) Rx(roll).", "", *usage(geo)]
+             "properties.", "rpy is URDF's: R = Rz(yaw) Ry(pitch) Rx(roll).", "", *usage(geo, out.name)]
     write_xml_export(out, schema, inputs, notes, "\n".join(lines))
     return []
