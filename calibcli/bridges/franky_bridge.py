@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from .protocol import PROTOCOL, fail, serve
+from .protocol import PROTOCOL, fail, run
 from .trackers import SOURCES, TrackerError, open_tracker
 
 DEFAULTS: dict[str, Any] = {"host": "172.16.0.2", "still_tolerance": 1.0e-4, "still_time": 0.3,
@@ -331,18 +331,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--allow-unchecked-moves", action="store_true",
                     help="run a plan whose straight joint moves were not collision-checked")
     args = ap.parse_args(argv)
-    from ..errors import CalibError
-
-    try:
-        bridge = FrankyBridge(args)
-    except CalibError as exc:
-        sys.stderr.write(f"franky_bridge: {exc}\n")
-        return 2
-    try:
-        serve(bridge.handle)
-    finally:
-        bridge.close()
-    return 0
+    return run("franky_bridge", lambda: FrankyBridge(args))
 
 
 if __name__ == "__main__":

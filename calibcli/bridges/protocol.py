@@ -1,7 +1,7 @@
 """The bridge side of calib's JSON-lines protocol: read requests on stdin, write one answer per request on stdout.
 
 Every bridge serves with `serve(handle)`; `handle` maps a request to its answer (without the id), or
-None to print nothing. The protocol itself is described in docs/measure.md.
+None to print nothing. `run(name, make)` is a bridge program's main: make the bridge, serve, close. The protocol itself is described in docs/measure.md.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import sys
 from collections.abc import Callable
-from typing import Any, TextIO
+from typing import Any, Protocol, TextIO
 
 PROTOCOL = 1
 
@@ -41,3 +41,28 @@ def serve(handle: Callable[[dict[str, Any]], dict[str, Any] | None], stdin: Text
             out.flush()
         if req.get("op") == "shutdown":
             break
+
+
+class Bridge(Protocol):
+    """What `run` serves: an answer per request, and whatever it holds released at the end."""
+
+    def handle(self, req: dict[str, Any]) -> dict[str, Any] | None: ...
+
+    def close(self) -> None: ...
+
+
+def run(name: str, make: Callable[[], Bridge]) -> int:
+    """A bridge program: make the bridge (a CalibError there is one line on stderr and exit code 2),
+    serve calib's requests until stdin closes or shutdown, then close the bridge."""
+    from ..errors import CalibError
+
+    try:
+        bridge = make()
+    except CalibError as exc:
+        sys.stderr.write(f"{name}: {exc}\n")
+        return 2
+    try:
+        serve(bridge.handle)
+    finally:
+        bridge.close()
+    return 0

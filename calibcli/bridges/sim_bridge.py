@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from ..sim_settings import TruthSettings
-from .protocol import PROTOCOL, serve
+from .protocol import PROTOCOL, run
 
 TRUTH = TruthSettings()  # the simulated robot's error defaults
 
@@ -90,6 +90,10 @@ class SimBridge:
             return None
         self.tried.add((self.pose, kind))
         return f[1]
+
+    def close(self) -> None:
+        """Release the simulated robot (the sim driver's close)."""
+        self.sim.close()
 
     def handle(self, req: dict[str, Any]) -> dict[str, Any] | None:
         """The answer to one request (None: print nothing)."""
@@ -202,15 +206,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="read_joints with a point gives a new posture with the ball in that fixed point "
                          "(noise: the ball's play, outliers: slip probability)")
     args = ap.parse_args(argv)
-    from ..errors import CalibError
-
-    try:
-        bridge = SimBridge(args)
-    except CalibError as exc:
-        sys.stderr.write(f"sim_bridge: {exc}\n")
-        return 2
-    serve(bridge.handle)
-    return 0
+    return run("sim_bridge", lambda: SimBridge(args))
 
 
 if __name__ == "__main__":
