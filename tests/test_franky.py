@@ -7,6 +7,7 @@ and franky-sim (the test extra); with CI=true a missing one fails instead of ski
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import queue
@@ -191,15 +192,13 @@ def _data_rows(path: Path) -> int:
     return max(0, len(_lines(path)) - 1)
 
 
-def test_joint_limit_reflex_answers_unreachable(campaign):
-    """A target past an FR3 limit: the arm's reflex becomes unreachable with its message; the next move works."""
-    run, cells = campaign
-    cell = cells[-1]
+@contextlib.contextmanager
+def bridge_session(cell, run: Path, env: dict[str, str] | None = None):
+    """The cell's franky bridge as a child process, talked to directly: (process, ask(id, op, **fields)).
+    The process group is killed on the way out if the bridge has not ended by itself."""
     argv = cell.bridge("--allow-unchecked-moves").replace("{python}", sys.executable).replace("{run}", str(run))
     p = subprocess.Popen(argv.split(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, start_new_session=True)
-    joints = [f"fr3_joint{i}" for i in range(1, 8)]
-    good = dict(zip(joints, [0.0, -0.3, 0.0, -2.0, 0.0, 1.9, 0.5]))
+                         text=True, start_new_session=True, env=env)
 
     def ask(i: int, op: str, **fields):
         p.stdin.write(json.dumps({"id": i, "op": op} | fields) + "\n")
@@ -207,16 +206,26 @@ def test_joint_limit_reflex_answers_unreachable(campaign):
         return json.loads(p.stdout.readline())
 
     try:
+        yield p, ask
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait(timeout=10)
+
+
+def test_joint_limit_reflex_answers_unreachable(campaign):
+    """A target past an FR3 limit: the arm's reflex becomes unreachable with its message; the next move works."""
+    run, cells = campaign
+    cell = cells[-1]
+    joints = [f"fr3_joint{i}" for i in range(1, 8)]
+    good = dict(zip(joints, [0.0, -0.3, 0.0, -2.0, 0.0, 1.9, 0.5]))
+    with bridge_session(cell, run) as (p, ask):
         assert ask(1, "hello", protocol=1, joints=joints, markers=[], set="calibration")["ok"]
         a = ask(2, "move_to", q=good | {"fr3_joint4": -0.05}, pose="x", kind="measure", timeout=30)
         assert not a["ok"] and a["error"] == "unreachable" and "joint_position_limits_violation" in a["message"], a
         assert ask(3, "move_to", q=good, pose="y", kind="measure", timeout=30)["ok"]
         assert ask(4, "shutdown")["ok"]
         assert p.wait(timeout=20) == 0
-    finally:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait(timeout=10)
 
 
 def test_bad_settings_name_the_field(tmp_path):
@@ -266,17 +275,8 @@ def test_tracker_on_ros_topics(tmp_path):
         except RuntimeError as exc:
             cell.stop()
             raise AssertionError(f"{exc}; the simulated cell said: {cell.proc.stderr.read()[-2000:]}") from None
-        argv = cell.bridge("--allow-unchecked-moves").replace("{python}", sys.executable).replace("{run}", str(run))
-        p = subprocess.Popen(argv.split(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             text=True, start_new_session=True, env=graph.env)
         joints = [f"fr3_joint{i}" for i in range(1, 8)]
-
-        def ask(i: int, op: str, **fields):
-            p.stdin.write(json.dumps({"id": i, "op": op} | fields) + "\n")
-            p.stdin.flush()
-            return json.loads(p.stdout.readline())
-
-        try:
+        with bridge_session(cell, run, graph.env) as (p, ask):
             assert ask(1, "hello", protocol=1, joints=joints, markers=names, set="calibration")["ok"]
             q = dict(zip(joints, [0.2, -0.3, 0.1, -2.0, 0.2, 1.9, 0.5]))
             assert ask(2, "move_to", q=q, pose="r1", kind="measure", timeout=30)["ok"]
@@ -285,10 +285,6 @@ def test_tracker_on_ros_topics(tmp_path):
             got = ask(5, "read_markers", pose="r1")
             assert ask(6, "shutdown")["ok"]
             assert p.wait(timeout=20) == 0
-        finally:
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait(timeout=10)
         from calibcli.run import load_context
         from calibcli.simulation import load_truth
 
