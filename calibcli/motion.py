@@ -274,9 +274,9 @@ class PlanRow:
     index: int = -1  # the pose's row in the set's (unordered) poses; -1 for via rows
 
     @property
-    def key(self) -> tuple:
-        """What makes the row's configuration: its pose and kind (via rows: their joint values)."""
-        return (self.index, self.kind) if self.index >= 0 else ("via", *np.round(self.q, 12).tolist())
+    def key(self) -> tuple[int, str]:
+        """What makes a measure or approach row's configuration: its pose and kind."""
+        return (self.index, self.kind)
 
 
 def insert_vias(checker: MoveChecker, rows: list[PlanRow], candidates: np.ndarray,
@@ -289,7 +289,8 @@ def insert_vias(checker: MoveChecker, rows: list[PlanRow], candidates: np.ndarra
     straight, for the caller to reorder or refuse). A move onto a measure pose from its approach
     pose is never changed (it sets the joints' arrival side); the caller checks those beforehand.
     `known` caches each move's outcome by its rows' keys ([] free, vias, None no way) across
-    orders of the same poses; `cost` ranks via detours (MoveChecker.vias).
+    orders of the same poses (rows are measure and approach rows, no vias yet); `cost` ranks via
+    detours (MoveChecker.vias).
     """
     if len(rows) < 2:
         return rows, 0, []

@@ -130,11 +130,14 @@ def build_plan(Q: np.ndarray, sample_ids: list[str], prefix: str, metric: str, l
     failed: list[tuple[PlanRow, PlanRow]] = []
 
     def probe(k: int) -> None:
-        """Shun every straight move between pose k and the other poses that collides."""
+        """Shun every straight move between pose k and the other poses that collides (the free ones
+        go into `known`, both ways: a straight move is checked at the same configurations either way)."""
         others = np.flatnonzero(keep & (np.arange(len(Q)) != k))
         if len(others) and checker is not None:
             ok = checker.free_moves(np.repeat(Q[k][None], len(others), 0), Q[others])
             avoid.update((k, int(o)) for o in others[~ok])
+            for o in others[ok]:
+                known[((k, "measure"), (int(o), "measure"))] = known[((int(o), "measure"), (k, "measure"))] = []
 
     while True:
         kept = np.flatnonzero(keep)

@@ -212,17 +212,16 @@ class SimCell:
         shorter sleeps, and one more than LAG_RESET behind restarts the pacing (a stall is not replayed
         as a burst)."""
         servers = self.server.robot_servers
-        parent, ticks = os.getppid(), 0
+        parent = os.getppid()
         due = time.monotonic()
         while not stop.is_set():
-            ticks += 1
-            if ticks % 1000 == 0 and os.getppid() != parent:  # orphaned (its parent was killed): end too
+            if self.ticks % 1000 == 999 and os.getppid() != parent:  # orphaned (its parent was killed): end too
                 break
             with self.lock:
                 for rs in servers:
                     rs.process_commands()
                 self.sim.step()
-                self.ticks = ticks
+                self.ticks += 1
                 for rs in servers:
                     rs.send_state()
             due += TICK
