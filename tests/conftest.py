@@ -88,6 +88,16 @@ def small_urdf(tmp_path: Path) -> Path:
     return path
 
 
+def panda_ball_cell(folder: Path, name: str, artefacts: dict) -> Path:
+    """folder/cell.yaml: the example Panda with a ball 5 cm past the flange (marker `ball`) and the
+    given artefacts (tracker-free campaigns), its URDF copied beside it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "panda.urdf").write_text((EXAMPLES / "panda" / "panda.urdf").read_text())
+    return write_cell(folder, {"name": name,
+                               "robot": {"urdf": "panda.urdf", "base_link": "panda_link0", "tool_link": "panda_link8"},
+                               "markers": {"ball": [0.0, 0.0, 0.05]}, "artefacts": artefacts})
+
+
 def write_cell(folder: Path, doc: dict | None = None, text: str | None = None) -> Path:
     """folder/cell.yaml from a document (default: the small arm's cell) or raw text."""
     folder.mkdir(parents=True, exist_ok=True)

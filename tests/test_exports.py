@@ -12,6 +12,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 import yaml
+from conftest import panda_ball_cell
 from core_fixtures import PANDA_CELL, UR10E_CELL, cli, err_text, identify, make_model, sim_run
 from export_fixtures import (
     TOL,
@@ -268,15 +269,10 @@ def test_tf_refused_without_a_tracker(tmp_path):
     """A fixed-point campaign (no tracker) identifies no tracker -> base placement to publish."""
     from stages.measure import run_measure
 
-    folder = tmp_path / "cell"
-    folder.mkdir()
-    (folder / "panda.urdf").write_text((PANDA_CELL.parent / "panda.urdf").read_text())
-    doc = {"name": "fp", "robot": {"urdf": "panda.urdf", "base_link": "panda_link0", "tool_link": "panda_link8"},
-           "markers": {"ball": [0.0, 0.0, 0.05]},
-           "artefacts": {"sockets": {"points": ["hole_0", "hole_1"], "positions": ["left", "right", "front"],
-                                     "distances": [{"between": ["hole_0", "hole_1"], "length": 0.05, "std": 1e-4}]}}}
-    (folder / "cell.yaml").write_text(yaml.safe_dump(doc))
-    run = make_model(tmp_path / "run", folder / "cell.yaml")
+    cell = panda_ball_cell(tmp_path / "cell", "fp", {"sockets": {
+        "points": ["hole_0", "hole_1"], "positions": ["left", "right", "front"],
+        "distances": [{"between": ["hole_0", "hole_1"], "length": 0.05, "std": 1e-4}]}})
+    run = make_model(tmp_path / "run", cell)
     run_measure(run, "sim-fixed", "calibration", {"seed": 1, "noise": 1e-5, "poses": 15})
     identify(run)
     r = cli("export-urdf", run, "--format", "tf")

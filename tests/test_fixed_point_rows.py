@@ -6,8 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-import yaml
-from conftest import EXAMPLES
+from conftest import EXAMPLES, panda_ball_cell
 from core_fixtures import cli, err_text, measurement_csv
 
 from calibcli.measurements import load_measurements
@@ -19,13 +18,9 @@ from stages.model import run_model
 @pytest.fixture(scope="module")
 def source(tmp_path_factory):
     folder = tmp_path_factory.mktemp("fprows")
-    (folder / "panda.urdf").write_text((EXAMPLES / "panda" / "panda.urdf").read_text())
-    doc = {"name": "rows", "robot": {"urdf": "panda.urdf", "base_link": "panda_link0", "tool_link": "panda_link8"},
-           "markers": {"ball": [0.0, 0.0, 0.05]},
-           "artefacts": {"s": {"points": ["h0", "h1"], "positions": ["a", "b"],
-                               "distances": [{"between": ["h0", "h1"], "length": 0.05}]}}}
-    (folder / "cell.yaml").write_text(yaml.safe_dump(doc))
-    run = run_model(folder / "run", folder / "cell.yaml").path.parent
+    cell = panda_ball_cell(folder, "rows", {"s": {"points": ["h0", "h1"], "positions": ["a", "b"],
+                                                  "distances": [{"between": ["h0", "h1"], "length": 0.05}]}})
+    run = run_model(folder / "run", cell).path.parent
     run_measure(run, "sim-fixed", "calibration", {"seed": 5, "poses": 12, "noise": 1e-4})
     _, frame = measurement_csv(run)
     plain = frame[["pose", "point"] + [c for c in frame.columns if c.startswith("q_")]]

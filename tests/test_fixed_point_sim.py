@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import yaml
-from conftest import EXAMPLES
+from conftest import panda_ball_cell
 
 from calibcli.measurements import load_measurements
 from calibcli.run import load_context
@@ -21,13 +20,9 @@ SEEDS = (1, 2, 3)
 def cell(tmp_path_factory):
     """The example Panda with a ball 5 cm past the flange and a two-socket tool at three positions."""
     folder = tmp_path_factory.mktemp("fpsim")
-    (folder / "panda.urdf").write_text((EXAMPLES / "panda" / "panda.urdf").read_text())
-    doc = {"name": "fp-sim", "robot": {"urdf": "panda.urdf", "base_link": "panda_link0", "tool_link": "panda_link8"},
-           "markers": {"ball": [0.0, 0.0, 0.05]},
-           "artefacts": {"sockets": {"points": ["hole_0", "hole_1"], "positions": ["left", "right", "front"],
-                                     "distances": [{"between": ["hole_0", "hole_1"], "length": 0.05, "std": 1e-4}]}}}
-    (folder / "cell.yaml").write_text(yaml.safe_dump(doc))
-    return folder / "cell.yaml"
+    return panda_ball_cell(folder, "fp-sim", {"sockets": {
+        "points": ["hole_0", "hole_1"], "positions": ["left", "right", "front"],
+        "distances": [{"between": ["hole_0", "hole_1"], "length": 0.05, "std": 1e-4}]}})
 
 
 def campaign(cell, run, seed, noise, outliers=0.0, poses=15, model="auto"):

@@ -11,8 +11,7 @@ import time
 import uuid
 
 import pytest
-import yaml
-from conftest import EXAMPLES
+from conftest import panda_ball_cell
 
 from calibcli.measurements import load_measurements
 from calibcli.run import load_context
@@ -45,13 +44,9 @@ def run(tmp_path):
         if os.environ.get("CI") == "true":
             pytest.fail("tmux is not installed (make system-deps)")
         pytest.skip("tmux is not installed (make system-deps installs it)")
-    (tmp_path / "panda.urdf").write_text((EXAMPLES / "panda" / "panda.urdf").read_text())
-    doc = {"name": "hand", "robot": {"urdf": "panda.urdf", "base_link": "panda_link0", "tool_link": "panda_link8"},
-           "markers": {"ball": [0.0, 0.0, 0.05]},
-           "artefacts": {"sockets": {"points": ["hole_0", "hole_1"],
-                                     "distances": [{"between": ["hole_0", "hole_1"], "length": 0.05}]}}}
-    (tmp_path / "cell.yaml").write_text(yaml.safe_dump(doc))
-    return run_model(tmp_path / "run", tmp_path / "cell.yaml").path.parent
+    cell = panda_ball_cell(tmp_path, "hand", {"sockets": {
+        "points": ["hole_0", "hole_1"], "distances": [{"between": ["hole_0", "hole_1"], "length": 0.05}]}})
+    return run_model(tmp_path / "run", cell).path.parent
 
 
 def start(run, session: str) -> None:
